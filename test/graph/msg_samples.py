@@ -46,6 +46,8 @@ SAMPLES = {
         'saturated': [True, False],
         'fault': True,
         'compute_time_s': 4.2e-05,
+        'period_error_s': -1.5e-05,
+        'input_latency_s': 2.1e-04,
     },
     'Energy': {
         'header': _STAMP,

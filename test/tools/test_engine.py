@@ -30,13 +30,17 @@ def _reference_loop(assembly, n_steps, enc_normals=None, wind_normals=None):
     plant_cfg = actuator.with_back_emf(assembly.plant_config, assembly.actuator_config)
     ref0 = evaluate(assembly.table, 0.0)
     x = np.array([ref0.q_rad[0], ref0.q_rad[1], 0.0, 0.0])
-    q0 = encoder.measure(assembly.encoder_config, x[:2]).q_rad
+    # Bumpless start from the first tick's reading, its noise sample included.
+    noise0 = enc_normals[0] if enc_normals is not None else (0.0, 0.0)
+    q0 = encoder.measure(assembly.encoder_config, x[:2], noise0).q_rad
     ctl = sctl.init_state(assembly.controller_config, q0)
     z = (assembly.chen_config.initial() if assembly.chen_config is not None else None)
     w = np.zeros(2)
     rec = {'x': [], 'u': [], 'q_meas': [], 'tau': []}
+    dt_ns = int(round(dt * 1e9))
     for k in range(n_steps):
-        t = k * dt
+        # Time is integer nanoseconds, as ROS stamps are; table time from the stamp.
+        t = float(k * dt_ns) / 1e9
         ref = evaluate(assembly.table, t)
         noise = enc_normals[k] if enc_normals is not None else (0.0, 0.0)
         q_meas = encoder.measure(assembly.encoder_config, x[:2], noise).q_rad

@@ -71,6 +71,11 @@ def test_every_topic_every_sample_with_the_engine_values(simulated):
     np.testing.assert_array_equal(np.array([m.position for _, m in joints]),
                                   log[:, E.L_Q_MEAS:E.L_Q_MEAS + 2])
     assert all(len(m.velocity) == 0 for _, m in joints)  # no velocity sensor
+    # Effort: the torque applied over the sample before t_k (zero before the first command),
+    # what the graph's plant can publish before it has the command of t_k.
+    effort = np.array([m.effort for _, m in joints])
+    np.testing.assert_array_equal(effort[0], [0.0, 0.0])
+    np.testing.assert_array_equal(effort[1:], log[:-1, E.L_ACT:E.L_ACT + 2])
     cmds = np.array([m.data for _, m in msgs[runbag.TOPIC_COMMANDS]])
     np.testing.assert_array_equal(cmds, log[:, E.L_CTRL + cl.OUT_EFFORT:E.L_CTRL + 2])
     state = msgs[runbag.TOPIC_CONTROLLER]

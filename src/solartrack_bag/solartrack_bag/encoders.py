@@ -162,7 +162,8 @@ def encode_controller_state(stamp_ns, *, controller, q_ref_rad, q_meas_rad,
                             tracking_error_rad, x_hat, disturbance_hat_rad_s2, effort_nm,
                             effort_unsaturated_nm, saturated, observer_gain=None,
                             lambda_hat=None, gram_condition_number=np.nan,
-                            compute_time_s=np.nan, fault=False, frame_id='', registry=None):
+                            compute_time_s=np.nan, period_error_s=np.nan, input_latency_s=np.nan,
+                            fault=False, frame_id='', registry=None):
     """
     Encode ``solartrack_msgs/msg/ControllerState`` messages.
 
@@ -192,6 +193,10 @@ def encode_controller_state(stamp_ns, *, controller, q_ref_rad, q_meas_rad,
         The step produced the safe command, shape (N,) or one value.
     compute_time_s : float or array_like
         Wall time of each step, shape (N,) or one value. [s]
+    period_error_s : float or array_like
+        Measured period minus the nominal one (the live graph), shape (N,) or one value. [s]
+    input_latency_s : float or array_like
+        Age of the measurement when the step started, shape (N,) or one value. [s]
     frame_id : str
         Header frame id.
     registry : MsgRegistry, optional
@@ -218,7 +223,8 @@ def encode_controller_state(stamp_ns, *, controller, q_ref_rad, q_meas_rad,
         'gram_condition_number': (gram_condition_number, ()),
         'effort_unsaturated_nm': (effort_unsaturated_nm, (2,)), 'effort_nm': (effort_nm, (2,)),
         'saturated': (saturated, (2,)), 'fault': (fault, ()),
-        'compute_time_s': (compute_time_s, ())})
+        'compute_time_s': (compute_time_s, ()), 'period_error_s': (period_error_s, ()),
+        'input_latency_s': (input_latency_s, ())})
     per_message.update(varying)
     constant.setdefault('observer_gain', [])
     constant.setdefault('lambda_hat', [])

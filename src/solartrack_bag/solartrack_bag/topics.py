@@ -1,11 +1,14 @@
 """Topics and message types of the solartrack graph and its bags (docs/design.md, "Topics")."""
 
-from solartrack_bag.qos import QOS_DEFAULT
+from solartrack_bag.qos import QOS_DEFAULT, QOS_LATCHED
 
 #: Joint names of ``/joint_states``, axis order 0 = azimuth, 1 = elevation.
 JOINT_NAMES = ('azimuth_joint', 'elevation_joint')
 
 SUN_REFERENCE = '/solartrack/sun_reference'
+#: The joint reference's Hermite knots ahead of time (latched), docs/graph.md "Reference".
+REFERENCE_TRAJECTORY = '/solartrack/reference_trajectory'
+CLOCK = '/clock'
 JOINT_STATES = '/joint_states'
 EFFORT_COMMANDS = '/effort_controller/commands'
 CONTROLLER_STATE = '/solartrack/controller_state'
@@ -28,5 +31,17 @@ TOPIC_TYPES = {
     DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
 }
 
-#: Topic -> QoS offered by its publisher, as recorded in bags (all the rclpy default for now).
-TOPIC_QOS = dict.fromkeys(TOPIC_TYPES, QOS_DEFAULT)
+#: Every topic of the live graph: the above, the latched reference trajectory and /clock.
+GRAPH_TYPES = dict(TOPIC_TYPES, **{
+    REFERENCE_TRAJECTORY: 'trajectory_msgs/msg/JointTrajectory',
+    CLOCK: 'rosgraph_msgs/msg/Clock',
+})
+
+#: Topic -> QoS offered by its publisher, as recorded in bags.
+TOPIC_QOS = dict.fromkeys(GRAPH_TYPES, QOS_DEFAULT)
+TOPIC_QOS[REFERENCE_TRAJECTORY] = QOS_LATCHED
+
+#: The graph's topics a recording holds by default (``/clock`` is left out, as ``ros2 bag
+#: record`` users do: a player regenerates it from the bag's time with ``--clock``).
+GRAPH_TOPICS = (SUN_REFERENCE, REFERENCE_TRAJECTORY, JOINT_STATES, EFFORT_COMMANDS,
+                CONTROLLER_STATE, ENERGY, METRICS, METRICS_SETTLED, GROUND_TRUTH, DIAGNOSTICS)

@@ -274,6 +274,11 @@ class ReferenceTable:
         Build diagnostics, to read only: ``keyhole_intervals_s``, ``transition_intervals_s``,
         ``stow_intervals_s``, ``sunrise_s``, ``sunset_s`` (times since the start) and
         ``max_rate_rad_s``, ``max_accel_rad_s2`` (per joint, over the whole table).
+    knots : numpy.ndarray or None
+        The Hermite knot data the joint pieces were built from, shape (n_segments + 1, 2, 3):
+        per knot and joint (q*, q*', q*'') at ``i h`` (read-only). The graph sends these
+        (solartrack_ephemeris.trajectory) and rebuilds the identical pieces. [rad, rad/s,
+        rad/s^2]
 
     """
 
@@ -282,6 +287,7 @@ class ReferenceTable:
     t0_ns: int
     config: ReferenceConfig
     info: dict
+    knots: np.ndarray = None
 
     @property
     def grid_step_s(self):
@@ -314,7 +320,7 @@ class ReferenceTable:
 
         """
         delta = np.asarray(t_ns, dtype=np.int64) - np.int64(self.t0_ns)
-        return (delta.astype(float) * 1e-9)[()]
+        return (delta.astype(float) / 1e9)[()]
 
     def evaluate(self, t_s):
         """
@@ -730,5 +736,7 @@ def build_reference_table(config, t0_ns, duration_s):
     }
     params.flags.writeable = False
     coeffs.flags.writeable = False
+    knots = np.ascontiguousarray(knots)
+    knots.flags.writeable = False
     return ReferenceTable(params=params, coeffs=coeffs, t0_ns=t0_ns, config=config,
-                          info=info)
+                          info=info, knots=knots)

@@ -31,4 +31,10 @@ float64[2] effort_nm             # command sent (after saturation), also fed to 
 bool[2] saturated                # effort_nm != effort_unsaturated_nm
 bool fault                       # this step produced the safe command (bad measurement or dt)
 
-float64 compute_time_s           # wall time of this step's computation [s]
+# Timing of this step in the live graph (NaN offline): wall time from the start of the step to
+# the command handed to the middleware; the interval between the starts of this and the
+# previous step minus the nominal period; the measurement's age when the step started
+# (realtime, where stamps are wall-clock time).
+float64 compute_time_s           # [s]
+float64 period_error_s           # [s]
+float64 input_latency_s          # [s]

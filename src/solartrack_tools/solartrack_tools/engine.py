@@ -32,9 +32,11 @@ from solartrack_control.pid import pid_kernel
 from solartrack_ephemeris import kernel as ek
 from solartrack_ephemeris import layout as el
 from solartrack_sim import actuator as sa
+from solartrack_sim import cases as scases
 from solartrack_sim import chen as sc
 from solartrack_sim import encoder as se
 from solartrack_sim import plant as sp
+from solartrack_sim import tick as tk
 from solartrack_sim import wind as sw
 from solartrack_tools import metrics as mt
 from solartrack_tools.errors import EngineError, ScenarioError
@@ -51,17 +53,19 @@ L_ETA = L_ACT + sa.N_OUT   # 2: external disturbance at the plant's level
 L_WIND = L_ETA + 2         # 2: wind torque [N m]
 L_ACC = L_WIND + 2         # N_ACC: metrics accumulator after this tick
 L_FAULTS = L_ACC + mt.N_ACC  # 1: bit field of faults seen at this tick
-N_LOG = L_FAULTS + 1
+L_TAU_PREV = L_FAULTS + 1  # 2: torque applied over the previous sample (/joint_states effort:
+#                            what the sensors see at t_k, before this tick's command) [N m]
+N_LOG = L_TAU_PREV + 2
 
-# Fault bits (L_FAULTS and the run's fault mask).
-FAULT_ENCODER = 1
+# Fault bits (L_FAULTS and the run's fault mask); the plant's come from solartrack_sim.tick.
+FAULT_ENCODER = tk.FAULT_ENCODER
 FAULT_CONTROLLER = 2
-FAULT_ACTUATOR = 4
-FAULT_PLANT = 8
+FAULT_ACTUATOR = tk.FAULT_ACTUATOR
+FAULT_PLANT = tk.FAULT_PLANT
 FAULT_REFERENCE = 16
 
-CASES = ('undisturbed', 'disturbed', 'test_bed')
-SENSORS = ('encoder', 'ideal')
+CASES = scases.CASES
+SENSORS = scases.SENSORS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -143,6 +147,9 @@ class Scenario:
             _bad('end_h', self.end_h, f'must be after start_h={self.start_h}')
         if not 1e-5 <= self.dt_s <= 0.1:
             _bad('dt_s', self.dt_s, 'must be in [1e-5, 0.1]')
+        if abs(self.dt_s * 1e9 - round(self.dt_s * 1e9)) > 1e-6:
+            _bad('dt_s', self.dt_s, 'must be a whole number of nanoseconds (ROS time is integer '
+                 'ns)')
         if self.noise_std_rad < 0.0:
             _bad('noise_std_rad', self.noise_std_rad, 'must be >= 0')
         if self.settle_s < 0.0:
@@ -170,6 +177,11 @@ class Scenario:
     def n_steps(self):
         """Return the number of control samples in the window."""
         return int(round((self.end_h - self.start_h) * 3600.0 / self.dt_s))
+
+    @property
+    def dt_ns(self):
+        """Return the sample time in integer nanoseconds (the graph's time base)."""
+        return int(round(self.dt_s * 1e9))
 
     @property
     def decimation(self):
@@ -223,42 +235,41 @@ def assemble(scenario):
 
     """
     from solartrack_ephemeris import paper_reference_table
-    from solartrack_sim import ActuatorConfig, ChenConfig, EncoderConfig, PlantConfig, WindConfig
 
-    # The table needs a few grid steps; a longer table than the window costs nothing.
-    table_end_h = max(scenario.end_h, scenario.start_h + 120.0 / 3600.0)
     table = paper_reference_table(scenario.algorithm, scenario.night, scenario.start_h,
-                                  table_end_h)
+                                  table_end_h(scenario))
     spec = CONTROLLERS[scenario.controller]
     controller_config = spec.paper()
-    if scenario.case == 'test_bed':
-        plant_config = PlantConfig.test_bed()
-        actuator_config = ActuatorConfig.test_bed()
-        wind_config = WindConfig.test_bed()
-        chen_config = None
-    else:
-        plant_config = PlantConfig.paper()
-        actuator_config = ActuatorConfig.paper()
-        wind_config = None
-        chen_config = ChenConfig.paper() if scenario.case == 'disturbed' else None
-    if scenario.sensor == 'encoder':
-        encoder_config = EncoderConfig.test_bed(noise_std_rad=scenario.noise_std_rad)
-    else:
-        encoder_config = dataclasses.replace(EncoderConfig.ideal(),
-                                             noise_std_rad=scenario.noise_std_rad)
-    plant_p = sa.with_back_emf(plant_config, actuator_config).params()
+    setup = scases.plant_setup(scenario.case, scenario.sensor, scenario.noise_std_rad)
     arrays = {
         'ref_p': np.ascontiguousarray(table.params, dtype=np.float64),
         'ref_c': np.ascontiguousarray(table.coeffs, dtype=np.float64),
-        'enc_p': encoder_config.params(),
         'ctl_p': controller_config.params(),
-        'act_p': actuator_config.params(),
-        'plant_p': plant_p,
-        'chen_p': (chen_config or ChenConfig.paper()).params(),
-        'wind_p': (wind_config or WindConfig.calm()).params(),
     }
-    return Assembly(scenario, table, controller_config, plant_config, actuator_config,
-                    encoder_config, chen_config, wind_config, spec.kind_id, arrays)
+    arrays.update(setup.arrays)
+    return Assembly(scenario, table, controller_config, setup.plant_config,
+                    setup.actuator_config, setup.encoder_config, setup.chen_config,
+                    setup.wind_config, spec.kind_id, arrays)
+
+
+def table_end_h(scenario):
+    """
+    Return the end of the reference table a scenario builds (the graph builds the same one).
+
+    The table needs a few grid steps; a longer table than the window costs nothing.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    float
+        End of the table, local solar time. [h]
+
+    """
+    return max(scenario.end_h, scenario.start_h + 120.0 / 3600.0)
 
 
 class RunState(NamedTuple):
@@ -270,6 +281,7 @@ class RunState(NamedTuple):
     wind: np.ndarray        # gust state
     acc: np.ndarray         # metrics accumulator
     faults: np.ndarray      # int64[1]: bit field of every fault seen
+    tau_prev: np.ndarray    # torque applied over the last sample run (zero at the start)
 
 
 def initial_state(assembly):
@@ -290,13 +302,20 @@ def initial_state(assembly):
     ref = np.zeros(el.N_OUT)
     ek.reference_eval_kernel(assembly.arrays['ref_p'], assembly.arrays['ref_c'], 0.0, ref)
     x = np.array([ref[0], ref[1], 0.0, 0.0])
-    q_meas = se.measure(assembly.encoder_config, x[:2]).q_rad
-    ctl = np.asarray(CONTROLLERS[assembly.scenario.controller].init_state(
+    # Bumpless start from the first tick's measurement, noise included, as the node does it.
+    sc_ = assembly.scenario
+    noise = (scases.first_noise(sc_.seed, sc_.warmup_s > 0.0)
+             if assembly.encoder_config.noise_std_rad > 0.0 else np.zeros(2))
+    enc_out = np.zeros(se.N_OUT)
+    tk.sense_kernel(assembly.arrays['enc_p'], x, noise, enc_out)
+    q_meas = enc_out[se.OUT_Q:se.OUT_Q + 2].copy()
+    ctl = np.asarray(CONTROLLERS[sc_.controller].init_state(
         assembly.controller_config, q_meas), dtype=np.float64).copy()
     chen = (assembly.chen_config.initial() if assembly.chen_config is not None
             else np.zeros(sc.N_STATE))
     wind = np.zeros(sw.N_STATE)
-    return RunState(x, ctl, chen, wind, np.zeros(mt.N_ACC), np.zeros(1, dtype=np.int64))
+    return RunState(x, ctl, chen, wind, np.zeros(mt.N_ACC), np.zeros(1, dtype=np.int64),
+                    np.zeros(2))
 
 
 @numba.njit(cache=True, error_model='numpy')
@@ -310,11 +329,16 @@ def _controller_step(kind, p, s, inputs, dt_s, out):
 
 
 @numba.njit(cache=True, error_model='numpy')
-def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, decimation, settle_s, use_chen, use_wind,
-                     ref_p, ref_c, enc_p, ctl_p, act_p, plant_p, chen_p, wind_p,
-                     x, ctl, chen, wind, acc, faults, enc_normals, wind_normals, log):
+def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, dt_ns, decimation, settle_s, use_chen,
+                     use_wind, ref_p, ref_c, enc_p, ctl_p, act_p, plant_p, chen_p, wind_p,
+                     x, ctl, chen, wind, acc, faults, tau_prev, enc_normals, wind_normals,
+                     log):
     """
     Run `n_steps` ticks from tick `k0`, updating the state arrays in place.
+
+    Time is integer nanoseconds, as in the graph: tick k is at ``k dt_ns`` and its table time
+    ``t_s = float(k dt_ns) / 1e9`` is what the controller node computes from a message stamp.
+    The plant side of each tick is solartrack_sim.tick's kernels, the plant node's code.
 
     Ticks k < 0 are the warm-up: the reference table holds its first value there, and nothing
     is logged or integrated. From k = 0 on, every tick is integrated into `acc`, and a log row
@@ -331,61 +355,45 @@ def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, decimation, settle_s, use_
     wind_out = np.zeros(sw.N_OUT)
     eta = np.zeros(2)
     plant_in = np.empty(sp.N_INPUT)
+    terms = np.empty(tk.N_TERMS)
     noise = np.zeros(2)
-    wn = np.zeros(wind_normals.shape[1])
-    q_true = np.empty(2)
-    qd = np.empty(2)
+    wn = np.zeros(2)
     q_ref = np.empty(2)
     x_hat = np.empty(4)
     u = np.empty(2)
-    tau = np.empty(2)
-    power = np.empty(2)
     rows = 0
     for j in range(n_steps):
+        if j == 0:
+            # The first tick's "previous" torque: the state carries it across chunks.
+            tau_prev1, tau_prev2 = tau_prev[0], tau_prev[1]
         k = k0 + j
-        t_s = k * dt_s
+        t_s = float(k * dt_ns) / 1e9
         fault = 0
         if ek.reference_eval_kernel(ref_p, ref_c, t_s, ref) < 0:
-            fault |= 16
+            fault |= FAULT_REFERENCE
         if enc_normals.shape[0] > 0:
             noise[0] = enc_normals[j, 0]
             noise[1] = enc_normals[j, 1]
-        q_true[0] = x[0]
-        q_true[1] = x[1]
-        if se.encoder_kernel(enc_p, q_true, noise, enc_out) > 0:
-            fault |= 1
+        fault |= tk.sense_kernel(enc_p, x, noise, enc_out)
         inputs[0] = enc_out[se.OUT_Q]
         inputs[1] = enc_out[se.OUT_Q + 1]
         for i in range(6):
             inputs[2 + i] = ref[i]
         _controller_step(kind, ctl_p, ctl, inputs, dt_s, out)
         if out[cl.OUT_FAULT] > 0.5:
-            fault |= 2
+            fault |= FAULT_CONTROLLER
         u[0] = out[cl.OUT_EFFORT]
         u[1] = out[cl.OUT_EFFORT + 1]
-        qd[0] = x[2]
-        qd[1] = x[3]
-        if sa.actuator_kernel(act_p, u, qd, act_out) > 0:
-            fault |= 4
-        if use_wind:
-            sw.wind_torque_kernel(wind_p, wind, q_true, wind_out)
-        if use_chen:
-            sc.chen_output_kernel(chen_p, chen, eta)
-        plant_in[0] = act_out[sa.OUT_TAU_DRIVE] + wind_out[sw.OUT_TAU]
-        plant_in[1] = act_out[sa.OUT_TAU_DRIVE + 1] + wind_out[sw.OUT_TAU + 1]
-        plant_in[2] = eta[0]
-        plant_in[3] = eta[1]
+        fault |= tk.actuate_kernel(act_p, chen_p, wind_p, use_chen, use_wind, u, x, chen, wind,
+                                   act_out, wind_out, eta, plant_in)
+        tk.energy_terms_kernel(act_out, x, terms)
         # Metrics at full rate: true state at t_k, the command applied over [t_k, t_k+1].
         q_ref[0] = ref[0]
         q_ref[1] = ref[1]
         for i in range(4):
             x_hat[i] = out[cl.OUT_X_HAT + i]
-        power[0] = act_out[sa.OUT_P_SUPPLY]
-        power[1] = act_out[sa.OUT_P_SUPPLY + 1]
-        tau[0] = act_out[sa.OUT_TAU]
-        tau[1] = act_out[sa.OUT_TAU + 1]
         if k >= 0:
-            mt.accumulate_kernel(acc, dt_s, t_s, settle_s, q_true, q_ref, x, x_hat, tau, power)
+            mt.accumulate_kernel(acc, dt_s, t_s, settle_s, x, q_ref, x_hat, terms)
         if k >= 0 and (k % decimation == 0 or k == k_last) and rows < log.shape[0]:
             row = log[rows]
             row[L_STEP] = k
@@ -409,18 +417,22 @@ def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, decimation, settle_s, use_
             for i in range(mt.N_ACC):
                 row[L_ACC + i] = acc[i]
             row[L_FAULTS] = fault
+            row[L_TAU_PREV] = tau_prev1
+            row[L_TAU_PREV + 1] = tau_prev2
             rows += 1
-        status = sp.plant_step_kernel(plant_p, x, plant_in, dt_s, x)
-        if status != 0:
-            faults[0] |= fault | 8
-            return rows
-        if use_chen:
-            sc.chen_step_kernel(chen_p, chen, dt_s, chen)
+        tau_prev1 = act_out[sa.OUT_TAU]
+        tau_prev2 = act_out[sa.OUT_TAU + 1]
         if use_wind:
             wn[0] = wind_normals[j, 0]
             wn[1] = wind_normals[j, 1]
-            sw.wind_step_kernel(wind_p, wind, wn, dt_s, wind)
+        status = tk.advance_kernel(plant_p, chen_p, wind_p, use_chen, use_wind, x, plant_in,
+                                   chen, wind, wn, dt_s)
+        if status != 0:
+            faults[0] |= fault | FAULT_PLANT
+            return rows
         faults[0] |= fault
+        tau_prev[0] = tau_prev1
+        tau_prev[1] = tau_prev2
     return rows
 
 
@@ -491,10 +503,11 @@ def run(scenario, sink=None, progress=None, clock=None):
         enc_normals = rng_e.standard_normal((n, 2)) if use_noise else np.empty((0, 2))
         wind_normals = rng_w.standard_normal((n, 2)) if use_wind else np.empty((0, 2))
         rows = run_chunk_kernel(
-            assembly.kind_id, k, n, total - 1, sc_.dt_s, dec, sc_.settle_s, use_chen, use_wind,
+            assembly.kind_id, k, n, total - 1, sc_.dt_s, sc_.dt_ns, dec, sc_.settle_s, use_chen,
+            use_wind,
             a['ref_p'], a['ref_c'], a['enc_p'], a['ctl_p'], a['act_p'], a['plant_p'],
             a['chen_p'], a['wind_p'], st.x, st.ctl, st.chen, st.wind, st.acc, st.faults,
-            enc_normals, wind_normals, log)
+            st.tau_prev, enc_normals, wind_normals, log)
         if st.faults[0] & FAULT_PLANT:
             raise EngineError(f'{sc_.name}: the plant integration failed in the chunk from '
                               f't = {k * sc_.dt_s:.3f} s (state {st.x.tolist()})')

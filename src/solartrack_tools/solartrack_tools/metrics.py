@@ -21,6 +21,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 from solartrack_ephemeris.geometry import pointing_error_kernel
+from solartrack_sim.tick import energy_accumulate_kernel
 
 # Accumulator layout: two blocks of N_BLOCK values, the whole window (block 0) and the part
 # after the settling time (block 1, offset SETTLED). Offsets within a block:
@@ -40,7 +41,7 @@ N_ACC = 2 * N_BLOCK
 
 
 @numba.njit(cache=True, error_model='numpy')
-def _add(acc, base, dt_s, e1, e2, p, d2, u1, u2, qd1, qd2, p1, p2):
+def _add(acc, base, dt_s, e1, e2, p, d2, terms):
     acc[base + ACC_SAMPLES] += 1.0
     acc[base + ACC_DURATION] += dt_s
     acc[base + ACC_SSE] += e1 * e1 * dt_s
@@ -53,16 +54,12 @@ def _add(acc, base, dt_s, e1, e2, p, d2, u1, u2, qd1, qd2, p1, p2):
     if p > acc[base + ACC_PMAX]:
         acc[base + ACC_PMAX] = p
     acc[base + ACC_J] += d2 * dt_s
-    acc[base + ACC_EFFORT] += u1 * u1 * dt_s
-    acc[base + ACC_EFFORT + 1] += u2 * u2 * dt_s
-    acc[base + ACC_MECH] += abs(u1 * qd1) * dt_s
-    acc[base + ACC_MECH + 1] += abs(u2 * qd2) * dt_s
-    acc[base + ACC_ELEC] += p1 * dt_s
-    acc[base + ACC_ELEC + 1] += p2 * dt_s
+    # The plant node integrates its Energy message with this same kernel.
+    energy_accumulate_kernel(acc, base + ACC_EFFORT, dt_s, terms)
 
 
 @numba.njit(cache=True, error_model='numpy')
-def accumulate_kernel(acc, dt_s, t_s, settle_s, q_true, q_ref, x_true, x_hat, u_nm, power_w):
+def accumulate_kernel(acc, dt_s, t_s, settle_s, x_true, q_ref, x_hat, terms):
     """
     Integrate one control sample into the accumulator, in place.
 
@@ -80,32 +77,29 @@ def accumulate_kernel(acc, dt_s, t_s, settle_s, q_true, q_ref, x_true, x_hat, u_
         Time of the sample since the start of the window. [s]
     settle_s : float
         Start of the settled block. [s]
-    q_true : numpy.ndarray
-        True joint angles (2,). [rad]
+    x_true : numpy.ndarray
+        True state [q1, q2, q1dot, q2dot] (4,); the tracking error uses its angles (the
+        measured angles where no true state exists, e.g. on hardware). [rad, rad/s]
     q_ref : numpy.ndarray
         Joint reference (2,). [rad]
-    x_true : numpy.ndarray
-        True state [q1, q2, q1dot, q2dot] (4,). [rad, rad/s]
     x_hat : numpy.ndarray
-        Estimated state (4,). [rad, rad/s]
-    u_nm : numpy.ndarray
-        Applied joint torque (2,). [N m]
-    power_w : numpy.ndarray
-        Electrical supply power per actuator (2,). [W]
+        Estimated state (4,); NaN where unknown makes J NaN. [rad, rad/s]
+    terms : numpy.ndarray
+        Energy terms of the sample, float64[6]: u^2 (2), u qdot (2), supply power (2), u the
+        applied joint torque (solartrack_sim.tick.energy_terms_kernel; the fields of
+        Energy.msg). [N^2 m^2, W, W]
 
     """
-    e1 = q_true[0] - q_ref[0]
-    e2 = q_true[1] - q_ref[1]
-    p = pointing_error_kernel(q_true[0], q_true[1], q_ref[0], q_ref[1])
+    e1 = x_true[0] - q_ref[0]
+    e2 = x_true[1] - q_ref[1]
+    p = pointing_error_kernel(x_true[0], x_true[1], q_ref[0], q_ref[1])
     d2 = 0.0
     for i in range(4):
         d = x_true[i] - x_hat[i]
         d2 += d * d
-    _add(acc, 0, dt_s, e1, e2, p, d2, u_nm[0], u_nm[1], x_true[2], x_true[3], power_w[0],
-         power_w[1])
+    _add(acc, 0, dt_s, e1, e2, p, d2, terms)
     if t_s >= settle_s:
-        _add(acc, SETTLED, dt_s, e1, e2, p, d2, u_nm[0], u_nm[1], x_true[2], x_true[3],
-             power_w[0], power_w[1])
+        _add(acc, SETTLED, dt_s, e1, e2, p, d2, terms)
 
 
 class Metrics(NamedTuple):

@@ -229,9 +229,12 @@ def encode_rows(assembly, rows, t0_ns, dt_ns):
             q_ref_rad=ref[:, el.OUT_Q], qd_ref_rad_s=ref[:, el.OUT_QD],
             qdd_ref_rad_s2=ref[:, el.OUT_QDD], sun_up=ref[:, el.OUT_SUN_UP] > 0.5,
             mode=ref[:, el.OUT_MODE].astype(np.uint8), algorithm=algorithm),
-        # What the sensors measure: quantised angles, no velocity sensor, the applied effort.
+        # What the sensors measure at t_k: quantised angles, no velocity sensor, the torque
+        # applied over the sample before (the graph's plant publishes this before it has the
+        # command of t_k).
         TOPIC_JOINTS: encode_joint_state(
-            t_ns, position=rows[:, E.L_Q_MEAS:E.L_Q_MEAS + 2], velocity=None, effort=tau),
+            t_ns, position=rows[:, E.L_Q_MEAS:E.L_Q_MEAS + 2], velocity=None,
+            effort=rows[:, E.L_TAU_PREV:E.L_TAU_PREV + 2]),
         TOPIC_COMMANDS: encode_float64_multi_array(ctl[:, cl.OUT_EFFORT_SL]),
         TOPIC_CONTROLLER: encode_controller_state(
             t_ns, controller=assembly.scenario.controller, q_ref_rad=ref[:, el.OUT_Q],

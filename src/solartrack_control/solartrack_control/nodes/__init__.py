@@ -1,0 +1,1 @@
+"""rclpy node shells of solartrack_control (the controller node)."""

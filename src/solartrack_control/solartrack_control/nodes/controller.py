@@ -1,0 +1,290 @@
+"""
+The controller node: the adaptive ADRC (or ASSC, LADRC, PID) at 1 kHz on ``/joint_states``.
+
+``ros2 run solartrack_control controller --ros-args -p algorithm:=aadrc``
+
+Subscribes ``/joint_states`` (sensor_msgs/JointState, measured angles) and the latched
+``/solartrack/reference_trajectory``; publishes ``/effort_controller/commands``
+(std_msgs/Float64MultiArray, two torques, as ros2_control's forward_command_controller) and
+``/solartrack/controller_state`` every tick, and ``/diagnostics``. Each tick is
+:meth:`solartrack_control.loop.ControlLoop.step`, the offline engine's controller code.
+
+Trigger (docs/graph.md, "Trigger"): ``measurement`` (default) runs a tick per received
+measurement, as the plant or the board samples; ``timer`` runs on a 1 kHz timer on the latest
+measurement. A watchdog sends the safe command when no measurement came for ``stale_after_s``.
+
+Lockstep: the node subscribes to ``/joint_states`` only once it holds a trajectory and its
+outputs have the subscribers ``min_subscribers.*`` asks for, so a plant waiting for its own
+subscribers starts a run only when every consumer is ready and the run is deterministic.
+"""
+
+import time
+
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from solartrack_bag import CdrError, topics
+from solartrack_control import CONTROLLERS, layout
+from solartrack_control.loop import ControlLoop, DEFAULT_LIMITS_RAD
+from solartrack_control.nodes.messages import CommandWriter, MeasurementReader, StateWriter
+from solartrack_ephemeris import trajectory
+from solartrack_msgs.msg import ControllerState
+from solartrack_node import diagnostics, qos
+from solartrack_node.params import build_dataclass, dataclass_params, declare, on_set, Param
+from solartrack_node.spin import run
+from solartrack_node.timing import TickStats
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+ALGORITHM = Param('algorithm', 'aadrc', 'Control law.', read_only=True,
+                  choices=tuple(CONTROLLERS))
+COMMON = [
+    Param('trigger', 'measurement', 'Run a tick per measurement, or on a 1 kHz timer.',
+          read_only=True, choices=('measurement', 'timer')),
+    Param('stale_after_s', 0.01, 'A measurement older than this, or none for this long, '
+          'gives the safe command. [s]', low=1e-4, high=60.0),
+    Param('position_min_rad', [lo for lo, _ in DEFAULT_LIMITS_RAD],
+          'Lowest accepted measured angle per joint (azimuth, elevation). [rad]'),
+    Param('position_max_rad', [hi for _, hi in DEFAULT_LIMITS_RAD],
+          'Highest accepted measured angle per joint. [rad]'),
+    Param('min_subscribers.commands', 0, 'Subscribers of the commands to wait for before '
+          'taking measurements (lockstep start).', read_only=True, low=0, high=32),
+    Param('min_subscribers.controller_state', 0, 'The same for the controller state.',
+          read_only=True, low=0, high=32),
+]
+STATE_CHANGING = ('dt_s', 'window_s')
+
+
+def _describe(field):
+    return f'Controller configuration field {field} (docs/control.md).'
+
+
+class ControllerNode(Node):
+    """Shell around ControlLoop: parameters, messages, timing, diagnostics."""
+
+    def __init__(self):
+        super().__init__('controller')
+        algorithm = declare(self, [ALGORITHM])['algorithm']
+        self.spec = CONTROLLERS[algorithm]
+        self.defaults = self.spec.paper()
+        self.gain_params = dataclass_params(self.defaults, algorithm, _describe, STATE_CHANGING)
+        self.params = COMMON + self.gain_params
+        self.values = declare(self, self.params)
+        config = build_dataclass(self.spec.config_class, self.defaults, self.values, algorithm)
+        self.loop = ControlLoop(config, self._limits(self.values),
+                                int(self.values['stale_after_s'] * 1e9))
+        self.dt_s = config.dt_s
+        self.dt_ns = int(round(config.dt_s * 1e9))
+        self.stats = TickStats(self.dt_ns)
+        self.realtime = not self.get_parameter('use_sim_time').value
+        self.problems = diagnostics.Problems(self.get_logger())
+        self.reader = MeasurementReader()
+        self.commands = CommandWriter()
+        rows, cols = self._layout_sizes(config)
+        self.states = StateWriter(algorithm, rows, cols)
+        self.pub_cmd = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS, qos.LOOP)
+        self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE,
+                                               qos.LOOP)
+        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
+                                 self.on_trajectory, qos.LATCHED)
+        self.sub_meas = None
+        self.last_start_ns = None
+        self.last_measurement_ns = None
+        self.latest = None
+        self.trigger = self.values['trigger']
+        if self.trigger == 'timer' and not self.realtime:
+            raise ValueError('trigger=timer needs the wall clock (use_sim_time false): a '
+                             'lockstep run is driven by its measurements')
+        self.ready_timer = self.create_timer(0.05, self.check_ready)
+        self.watchdog = self.create_timer(max(self.values['stale_after_s'] / 2.0, 1e-3),
+                                          self.on_watchdog)
+        self.tick_timer = None
+        self.diag = diagnostics.Diagnostics(self)
+        self.diag.add('control loop', self.loop_status)
+        self.diag.add('timing', self.timing_status)
+        on_set(self, self.params, self.accept)
+        self.get_logger().info(f'{algorithm} controller, trigger {self.trigger}, '
+                               f'{"realtime" if self.realtime else "sim time"}; waiting for '
+                               'the reference trajectory')
+
+    def _limits(self, values):
+        return tuple(zip(values['position_min_rad'], values['position_max_rad']))
+
+    def _layout_sizes(self, config):
+        probe = ControlLoop(config)
+        probe.state = probe.spec.init_state(config, (0.0, 0.0))
+        probe.spec.kernel(probe.params, probe.state, probe.inputs, config.dt_s, probe.state,
+                          probe.out)
+        return int(probe.out[layout.OUT_OBSERVER_ROWS]), int(probe.out[layout.OUT_LAMBDA_COLS])
+
+    # ------------------------------------------------------------------ parameters
+    def accept(self, changes):
+        """Validate a live change by building the new configuration; apply it or say why not."""
+        values = dict(self.values, **changes)
+        try:
+            config = build_dataclass(self.spec.config_class, self.defaults, values,
+                                     self.spec.name)
+            self.loop.set_config(config)
+            self.loop.limits = self._limits(values)
+            self.loop.stale_after_ns = int(values['stale_after_s'] * 1e9)
+        except ValueError as error:
+            return ' '.join(str(error).split())
+        self.values = values
+        self.get_logger().info(f'parameters changed: {sorted(changes)}')
+        return None
+
+    # ------------------------------------------------------------------ inputs
+    def on_trajectory(self, msg):
+        """Take a new reference trajectory (knots of the table)."""
+        try:
+            knots = trajectory.knots_from_uniform_points(
+                msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
+                [p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec
+                 for p in msg.points],
+                *_ordered(msg))
+            self.loop.follower.set_knots(knots)
+        except (ValueError, IndexError) as error:
+            self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
+                                 diagnostics.ERROR)
+            return
+        self.problems.clear('bad_trajectory')
+        table = self.loop.follower.table
+        self.get_logger().info(f'reference trajectory: {table.n_knots} knots over '
+                               f'{table.duration_s:.0f} s')
+
+    def check_ready(self):
+        """Subscribe to measurements once the reference and the outputs' subscribers are in."""
+        if self.sub_meas is not None or self.loop.follower.table is None:
+            return
+        if (self.pub_cmd.get_subscription_count() < self.values['min_subscribers.commands']
+                or self.pub_state.get_subscription_count()
+                < self.values['min_subscribers.controller_state']):
+            return
+        self.ready_timer.cancel()
+        self.sub_meas = self.create_subscription(JointState, topics.JOINT_STATES,
+                                                 self.on_measurement, qos.LOOP, raw=True)
+        if self.trigger == 'timer':
+            self.tick_timer = self.create_timer(self.dt_s, self.on_timer)
+        self.get_logger().info('taking measurements')
+
+    def on_measurement(self, data):
+        """Run a tick on each measurement (trigger=measurement), or keep it for the timer."""
+        start_ns = time.perf_counter_ns()
+        try:
+            t_ns, q1, q2, problem = self.reader.read(data)
+        except CdrError as error:
+            self.problems.report('malformed_measurement', f'malformed /joint_states: {error}')
+            t_ns, q1, q2, problem = self.now_ns(), float('nan'), float('nan'), 'malformed'
+        else:
+            if problem is not None:
+                self.problems.report('bad_joint_names', problem)
+        self.last_measurement_ns = self.now_ns()
+        if self.trigger == 'timer':
+            self.latest = (t_ns, q1, q2)
+            return
+        self.tick(start_ns, t_ns, q1, q2)
+
+    def on_timer(self):
+        """Run a tick on the latest measurement (trigger=timer)."""
+        start_ns = time.perf_counter_ns()
+        if self.latest is None:
+            return
+        t_ns, q1, q2 = self.latest
+        self.latest = None
+        self.tick(start_ns, t_ns, q1, q2)
+
+    def on_watchdog(self):
+        """Send the safe command when the measurements stopped (realtime)."""
+        if self.sub_meas is None or self.last_measurement_ns is None:
+            return
+        now = self.now_ns()
+        if now - self.last_measurement_ns > self.loop.stale_after_ns:
+            self.problems.report('no_measurement', f'no /joint_states for '
+                                 f'{(now - self.last_measurement_ns) / 1e9:.3f} s: safe command')
+            self.loop.write_safe()
+            self.publish(time.perf_counter_ns(), now, float('nan'), float('nan'), None)
+
+    # ------------------------------------------------------------------ the tick
+    def now_ns(self):
+        """Return the node clock's time (sim time in lockstep). [ns]."""
+        return self.get_clock().now().nanoseconds
+
+    def tick(self, start_ns, t_ns, q1, q2):
+        """Step the loop on one measurement and publish command and state."""
+        now = self.now_ns() if self.realtime else None
+        problem = self.loop.step(t_ns, q1, q2, self.dt_s, now)
+        if problem is None:
+            for kind in ('nan_measurement', 'out_of_range_measurement', 'stale_measurement',
+                         'no_reference', 'reference_expired', 'no_measurement',
+                         'malformed_measurement', 'bad_joint_names'):
+                if kind in self.problems.active:
+                    self.problems.clear(kind)
+        else:
+            self.problems.report(problem, f'{problem.replace("_", " ")} at stamp {t_ns}: '
+                                 'safe command')
+        self.publish(start_ns, t_ns, q1, q2, now)
+
+    def publish(self, start_ns, t_ns, q1, q2, now):
+        """Publish the command, then the state with this tick's timing."""
+        out = self.loop.out
+        self.pub_cmd.publish(self.commands.encode(out[layout.OUT_EFFORT],
+                                                  out[layout.OUT_EFFORT + 1]))
+        done_ns = time.perf_counter_ns()
+        period = None if self.last_start_ns is None else start_ns - self.last_start_ns
+        self.last_start_ns = start_ns
+        latency = (now - t_ns) if now is not None else None
+        self.stats.record(period, done_ns - start_ns, latency)
+        self.pub_state.publish(self.states.encode(
+            t_ns, q1, q2, self.loop.ref, out, (done_ns - start_ns) / 1e9,
+            float('nan') if period is None else (period - self.dt_ns) / 1e9,
+            float('nan') if latency is None else latency / 1e9))
+
+    # ------------------------------------------------------------------ diagnostics
+    def loop_status(self):
+        """Diagnostics of the control loop: inputs, faults, reference."""
+        level, message, values = self.problems.status('tracking')
+        if self.sub_meas is None:
+            level, message = diagnostics.WARN, 'waiting for the reference trajectory and ' \
+                "the outputs' subscribers"
+        values.update({'algorithm': self.spec.name, 'trigger': self.trigger,
+                       'reference': trajectory.STATUS_NAMES[self.loop.ref_status],
+                       'fault': bool(self.loop.out[layout.OUT_FAULT] > 0.5)})
+        return level, message, values
+
+    def timing_status(self):
+        """Diagnostics of the tick timing (period error, compute time, misses)."""
+        s = self.stats.summary()
+        level = diagnostics.OK
+        if self.realtime and s['ticks'] and s['deadline_misses'] > 0.01 * s['ticks']:
+            level = diagnostics.WARN
+        return level, f'{s["ticks"]} ticks', s
+
+    def shutdown(self):
+        """Let the last command and state reach their subscribers."""
+        for publisher in (self.pub_cmd, self.pub_state):
+            publisher.wait_for_all_acked(_duration(0.5))
+
+
+def _ordered(msg):
+    names = list(msg.joint_names)
+    try:
+        index = [names.index(j) for j in trajectory.JOINT_NAMES]
+    except ValueError:
+        raise ValueError(f'joint_names {names} lack {trajectory.JOINT_NAMES}') from None
+    pos = [[p.positions[i] for i in index] for p in msg.points]
+    vel = [[p.velocities[i] for i in index] for p in msg.points]
+    acc = [[p.accelerations[i] for i in index] for p in msg.points]
+    return pos, vel, acc
+
+
+def _duration(seconds):
+    from rclpy.duration import Duration
+    return Duration(nanoseconds=int(seconds * 1e9))
+
+
+def main(args=None):
+    """Run the controller node."""
+    raise SystemExit(run(ControllerNode, args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,98 @@
+"""
+``main()`` of every solartrack node: build, spin, shut down cleanly, fail loudly.
+
+- rclpy's own signal handlers are off; SIGINT and SIGTERM set a flag, the spin loop returns
+  within 50 ms, the node's ``shutdown()`` hook runs while the context is still up (the
+  recorder closes its bag, the metrics node publishes its last message), and the process
+  exits 0 with no traceback.
+- A bad parameter or configuration (:class:`~solartrack_node.params.ParameterError`, or the
+  ValueError a core's config class raises) ends the start with one line on stderr,
+  ``<executable>: error: <message>``, and exit status 2.
+- An exception escaping a callback is logged with its traceback and ends the process with
+  status 1: a node never dies silently and never keeps running half-broken.
+
+The executor is rclpy's EventsExecutor (measured best at 1 kHz here, docs/graph.md); its
+``spin()`` never returns events with these wheels, so the loop calls ``spin_once``.
+``SOLARTRACK_EXECUTOR=single`` selects the SingleThreadedExecutor instead (benchmarks).
+"""
+
+import os
+import signal
+import sys
+import threading
+import traceback
+
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+
+
+def make_executor(context=None):
+    """Return the executor the nodes use (``SOLARTRACK_EXECUTOR``: events or single)."""
+    choice = os.environ.get('SOLARTRACK_EXECUTOR', 'events')
+    if choice == 'single':
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor(context=context)
+
+
+def run(node_factory, args=None, executable=None):
+    """
+    Run one node until SIGINT, SIGTERM or the node's own end.
+
+    Parameters
+    ----------
+    node_factory : callable
+        Builds the node (raises ParameterError/ValueError on bad parameters). The node may
+        define ``finished`` (bool attribute: stop spinning), ``shutdown()`` (called before the
+        node is destroyed) and ``exit_code`` (int, default 0).
+    args : list of str, optional
+        Command-line arguments (``--ros-args ...``).
+    executable : str, optional
+        Name for error messages (default: the program name).
+
+    Returns
+    -------
+    int
+        Exit status: 0 after a clean stop, 1 after an error in a callback, 2 on bad
+        parameters.
+
+    """
+    executable = executable or os.path.basename(sys.argv[0])
+    stop = threading.Event()
+
+    def handler(signum, frame):
+        stop.set()
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    status = 0
+    try:
+        try:
+            node = node_factory()
+        except ValueError as error:
+            print(f'{executable}: error: {" ".join(str(error).split())}', file=sys.stderr)
+            return 2
+        executor = make_executor()
+        executor.add_node(node)
+        try:
+            while not stop.is_set() and not getattr(node, 'finished', False) and rclpy.ok():
+                executor.spin_once(timeout_sec=0.05)
+        except Exception:  # a bug: say so loudly, stop, exit non-zero
+            node.get_logger().fatal(f'unhandled error, stopping:\n{traceback.format_exc()}')
+            status = 1
+        try:
+            if hasattr(node, 'shutdown'):
+                node.shutdown()
+        except Exception:
+            node.get_logger().error(f'error while shutting down:\n{traceback.format_exc()}')
+            status = status or 1
+        executor.remove_node(node)
+        return status or int(getattr(node, 'exit_code', 0))
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, h in previous.items():
+            signal.signal(s, h)

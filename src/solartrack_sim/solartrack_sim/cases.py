@@ -1,0 +1,147 @@
+"""
+The simulated cases: which plant, actuator, encoder and disturbances make up each one.
+
+Both the offline engine and the plant node build their plant from here, so a case means the
+same thing in ``solartrack simulate`` and in the live graph.
+
+- ``'undisturbed'``: Section 4.2, first test: Eq. (38) with no external disturbance;
+- ``'disturbed'``: Section 4.2, second test: 0.01 x the first state of a Chen system at the
+  plant's disturbance level;
+- ``'test_bed'``: our model of the Section 4.3 hardware: payload, friction, rotor inertia,
+  voltage-mode drive and wind (docs/sim.md).
+
+Sensors: ``'encoder'`` (1440 counts/rev on the joint shaft, docs/sim.md section 6) or
+``'ideal'``, each with optional Gaussian angle noise.
+"""
+
+import dataclasses
+import math
+from typing import NamedTuple, Optional
+
+import numpy as np
+from solartrack_sim import actuator as sa
+from solartrack_sim.actuator import ActuatorConfig
+from solartrack_sim.chen import ChenConfig
+from solartrack_sim.encoder import EncoderConfig
+from solartrack_sim.errors import ConfigError
+from solartrack_sim.plant import PlantConfig
+from solartrack_sim.wind import WindConfig
+
+CASES = ('undisturbed', 'disturbed', 'test_bed')
+SENSORS = ('encoder', 'ideal')
+
+
+class PlantSetup(NamedTuple):
+    """The configured plant side of a run, with its kernels' parameter arrays packed once."""
+
+    case: str
+    sensor: str
+    plant_config: PlantConfig
+    actuator_config: ActuatorConfig
+    encoder_config: EncoderConfig
+    chen_config: Optional[ChenConfig]
+    wind_config: Optional[WindConfig]
+    arrays: dict           # plant_p (with back-EMF), act_p, enc_p, chen_p, wind_p
+
+    @property
+    def use_chen(self):
+        """Return whether the Chen load acts."""
+        return self.chen_config is not None
+
+    @property
+    def use_wind(self):
+        """Return whether the wind acts."""
+        return self.wind_config is not None
+
+    @property
+    def use_noise(self):
+        """Return whether the encoders add Gaussian noise (a random stream is drawn)."""
+        return self.encoder_config.noise_std_rad > 0.0
+
+
+def plant_setup(case='undisturbed', sensor='encoder', noise_std_rad=0.0):
+    """
+    Configure the plant side of a case.
+
+    Parameters
+    ----------
+    case : str
+        One of :data:`CASES`.
+    sensor : str
+        One of :data:`SENSORS`.
+    noise_std_rad : float
+        Standard deviation of additive Gaussian angle noise before quantisation. [rad]
+
+    Returns
+    -------
+    PlantSetup
+        Configurations and packed parameter arrays.
+
+    Raises
+    ------
+    ConfigError
+        If a name is unknown or the noise is negative or not finite (naming the field).
+
+    """
+    if case not in CASES:
+        raise ConfigError(f'case={case!r} must be one of {list(CASES)}')
+    if sensor not in SENSORS:
+        raise ConfigError(f'sensor={sensor!r} must be one of {list(SENSORS)}')
+    if isinstance(noise_std_rad, bool) or not isinstance(noise_std_rad, (int, float)) \
+            or not math.isfinite(noise_std_rad) or noise_std_rad < 0.0:
+        raise ConfigError(f'noise_std_rad={noise_std_rad!r} must be a finite number >= 0')
+    if case == 'test_bed':
+        plant_config = PlantConfig.test_bed()
+        actuator_config = ActuatorConfig.test_bed()
+        wind_config = WindConfig.test_bed()
+        chen_config = None
+    else:
+        plant_config = PlantConfig.paper()
+        actuator_config = ActuatorConfig.paper()
+        wind_config = None
+        chen_config = ChenConfig.paper() if case == 'disturbed' else None
+    if sensor == 'encoder':
+        encoder_config = EncoderConfig.test_bed(noise_std_rad=float(noise_std_rad))
+    else:
+        encoder_config = dataclasses.replace(EncoderConfig.ideal(),
+                                             noise_std_rad=float(noise_std_rad))
+    arrays = {
+        'plant_p': sa.with_back_emf(plant_config, actuator_config).params(),
+        'act_p': actuator_config.params(),
+        'enc_p': encoder_config.params(),
+        'chen_p': (chen_config or ChenConfig.paper()).params(),
+        'wind_p': (wind_config or WindConfig.calm()).params(),
+    }
+    for array in arrays.values():
+        array.setflags(write=False)
+    return PlantSetup(case, sensor, plant_config, actuator_config, encoder_config, chen_config,
+                      wind_config, arrays)
+
+
+#: Random streams of a run, as ``numpy.random.default_rng([seed, STREAM])``: the window's
+#: encoder noise and gusts, and the warm-up's own (so a warm-up leaves the window's unchanged).
+STREAM_ENCODER = 1
+STREAM_WIND = 2
+STREAM_ENCODER_WARMUP = 3
+STREAM_WIND_WARMUP = 4
+
+
+def first_noise(seed, warmup):
+    """
+    Return the encoder noise sample of a run's first tick (bumpless controller start).
+
+    Parameters
+    ----------
+    seed : int
+        The run's seed.
+    warmup : bool
+        Whether the run starts with a warm-up (the warm-up stream draws first).
+
+    Returns
+    -------
+    numpy.ndarray
+        float64[2] standard normal samples.
+
+    """
+    stream = STREAM_ENCODER_WARMUP if warmup else STREAM_ENCODER
+    return np.random.default_rng([seed, stream]).standard_normal((1, 2))[0]
