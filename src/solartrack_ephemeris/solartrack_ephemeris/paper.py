@@ -111,6 +111,28 @@ def paper_reference_table(algorithm='cooper', night='follow', start_h=PAPER_STAR
     return build_reference_table(config, paper_start_ns(start_h), (end_h - start_h) * 3600.0)
 
 
+def paper_table_end_h(start_h, end_h):
+    """
+    Return the end of the table a run of the paper's scenario builds for its window.
+
+    The table needs a few grid steps (at least two minutes); a longer table than the window
+    costs nothing. The offline engine and the sun reference node both use this, so they
+    build the same table.
+
+    Parameters
+    ----------
+    start_h, end_h : float
+        The run's window, local apparent solar time. [h]
+
+    Returns
+    -------
+    float
+        End of the table. [h]
+
+    """
+    return max(end_h, start_h + 120.0 / 3600.0)
+
+
 def paper_solar_time_h(table, t_s):
     """
     Return the paper's time t (local apparent solar time) of table times.

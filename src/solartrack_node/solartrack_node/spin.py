@@ -20,6 +20,7 @@ import os
 import signal
 import sys
 import threading
+import time
 import traceback
 
 import rclpy
@@ -45,7 +46,9 @@ def run(node_factory, args=None, executable=None):
     node_factory : callable
         Builds the node (raises ParameterError/ValueError on bad parameters). The node may
         define ``finished`` (bool attribute: stop spinning), ``shutdown()`` (called before the
-        node is destroyed) and ``exit_code`` (int, default 0).
+        node is destroyed), ``exit_code`` (int, default 0), and ``drain_s`` with
+        ``idle_s()``: after the stop, spin on until nothing arrived for ``drain_s`` (at most
+        ten times that), so a recorder takes the messages still queued.
     args : list of str, optional
         Command-line arguments (``--ros-args ...``).
     executable : str, optional
@@ -82,6 +85,12 @@ def run(node_factory, args=None, executable=None):
         except Exception:  # a bug: say so loudly, stop, exit non-zero
             node.get_logger().fatal(f'unhandled error, stopping:\n{traceback.format_exc()}')
             status = 1
+        drain_s = getattr(node, 'drain_s', 0.0)
+        if drain_s and status == 0:
+            # Take what is still queued (a recorder): until nothing came for drain_s.
+            deadline = time.monotonic() + 10.0 * drain_s
+            while time.monotonic() < deadline and node.idle_s() < drain_s and rclpy.ok():
+                executor.spin_once(timeout_sec=0.01)
         try:
             if hasattr(node, 'shutdown'):
                 node.shutdown()

@@ -34,6 +34,7 @@ SUBCOMMANDS = (
     ('sun', 'solartrack_ephemeris.cli'),
     ('simulate', 'solartrack_tools.simulate'),
     ('compare', 'solartrack_tools.compare'),
+    ('up', 'solartrack_tools.up'),
 )
 
 PROG = 'solartrack'

@@ -256,8 +256,6 @@ def table_end_h(scenario):
     """
     Return the end of the reference table a scenario builds (the graph builds the same one).
 
-    The table needs a few grid steps; a longer table than the window costs nothing.
-
     Parameters
     ----------
     scenario : Scenario
@@ -269,7 +267,9 @@ def table_end_h(scenario):
         End of the table, local solar time. [h]
 
     """
-    return max(scenario.end_h, scenario.start_h + 120.0 / 3600.0)
+    from solartrack_ephemeris.paper import paper_table_end_h
+
+    return paper_table_end_h(scenario.start_h, scenario.end_h)
 
 
 class RunState(NamedTuple):

@@ -20,6 +20,7 @@ subscribers starts a run only when every consumer is ready and the run is determ
 
 import time
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics
@@ -94,7 +95,10 @@ class ControllerNode(Node):
         if self.trigger == 'timer' and not self.realtime:
             raise ValueError('trigger=timer needs the wall clock (use_sim_time false): a '
                              'lockstep run is driven by its measurements')
-        self.ready_timer = self.create_timer(0.05, self.check_ready)
+        # Readiness is checked on the steady clock: a sim-time timer waits for /clock, which the
+        # plant publishes only once everyone is ready.
+        self.ready_timer = self.create_timer(0.05, self.check_ready,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.watchdog = self.create_timer(max(self.values['stale_after_s'] / 2.0, 1e-3),
                                           self.on_watchdog)
         self.tick_timer = None

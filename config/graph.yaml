@@ -1,0 +1,1 @@
+../src/solartrack_bringup/config/graph.yaml

@@ -1,0 +1,1 @@
+"""rclpy node shells of solartrack_ephemeris (the sun reference node)."""

@@ -1,0 +1,135 @@
+"""
+The live graph of a scenario, as data: which nodes, with which parameters.
+
+``solartrack up`` starts this plan as separate processes; the launch files of
+solartrack_bringup describe the same graph for ``ros2 launch``. A scenario
+(:class:`solartrack_tools.engine.Scenario`, the offline engine's) maps onto node parameters
+so that a lockstep run of the graph computes the engine's numbers (docs/graph.md):
+
+- the sun reference builds the engine's table (same algorithm, night policy and window);
+- the plant runs the engine's case, sensor, noise and seed, warm-up and window length;
+- the controller runs the registry's paper configuration (its defaults);
+- the metrics node integrates with the engine's sample time and settling time.
+
+Start order and readiness: every node but the plant waits (lockstep and realtime) until its
+outputs have the subscribers the plan expects before it takes inputs, and the plant waits for
+its own, so the first sample reaches every consumer (``min_subscribers.*`` parameters).
+"""
+
+import dataclasses
+import math
+from typing import Optional
+
+MODES = ('lockstep', 'realtime')
+PLANTS = ('sim',)
+
+#: Realtime: the window starts this long after the sun reference node, time for the other
+#: nodes to start (their first command comes ~1-2 s after start here) and to hold the start
+#: pose before the window. [s]
+REALTIME_START_DELAY_S = 5.0
+
+
+@dataclasses.dataclass(frozen=True)
+class NodePlan:
+    """One node of the graph: its name, the module that runs it and its parameters."""
+
+    name: str
+    package: str
+    executable: str
+    module: str
+    parameters: dict
+
+
+@dataclasses.dataclass(frozen=True)
+class GraphPlan:
+    """The nodes of a run, in start order (the plant last: it starts the clock)."""
+
+    mode: str
+    scenario: object
+    duration_s: float
+    nodes: tuple
+    record: Optional[str]
+
+    def node(self, name):
+        """Return the plan of one node by name."""
+        for plan in self.nodes:
+            if plan.name == name:
+                return plan
+        raise KeyError(name)
+
+    def params_yaml(self):
+        """Return every node's parameters as a ROS 2 parameters file (text)."""
+        import yaml
+
+        doc = {plan.name: {'ros__parameters': plan.parameters} for plan in self.nodes}
+        return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
+
+
+def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True):
+    """
+    Plan the graph of a scenario.
+
+    Parameters
+    ----------
+    scenario : solartrack_tools.engine.Scenario
+        Controller, case, window, seed, sensor, noise, settle and warm-up.
+    mode : str
+        ``'lockstep'`` (the plant publishes /clock; the others use sim time) or
+        ``'realtime'``.
+    duration_s : float, optional
+        Run length from the window's start; default the scenario's window. [s]
+    record : str, optional
+        Bag directory: a recorder node records the graph's topics there.
+    monitor : bool
+        Whether a monitor (``solartrack up`` itself) subscribes to the metrics: it is waited
+        for like any consumer.
+
+    Returns
+    -------
+    GraphPlan
+        The nodes and their parameters.
+
+    """
+    if mode not in MODES:
+        raise ValueError(f'mode={mode!r} must be one of {list(MODES)}')
+    window_s = scenario.n_steps * scenario.dt_s
+    duration = window_s if duration_s is None else float(duration_s)
+    if not (math.isfinite(duration) and 0.0 < duration <= window_s + 1e-9):
+        raise ValueError(f'duration {duration_s!r} s must be in (0, {window_s:g}] (the window)')
+    lockstep = mode == 'lockstep'
+    sim_time = {'use_sim_time': lockstep}
+    rec = 1 if record else 0
+    nodes = []
+    if record:
+        nodes.append(NodePlan('recorder', 'solartrack_bag', 'recorder',
+                              'solartrack_bag.nodes.recorder',
+                              dict(sim_time, output=str(record))))
+    nodes.append(NodePlan('metrics', 'solartrack_tools', 'metrics',
+                          'solartrack_tools.nodes.metrics', dict(
+                              sim_time, dt_s=scenario.dt_s, settle_s=scenario.settle_s,
+                              join='stamp' if lockstep else 'latest', duration_s=duration,
+                              publish_period_s=1.0,
+                              **{'min_subscribers.metrics': rec + (1 if monitor else 0)})))
+    nodes.append(NodePlan('sun_reference', 'solartrack_ephemeris', 'sun_reference',
+                          'solartrack_ephemeris.nodes.sun_reference', dict(
+                              sim_time, scenario='paper', algorithm=scenario.algorithm,
+                              night=scenario.night, start_solar_h=scenario.start_h,
+                              end_solar_h=scenario.end_h,
+                              time_base='table' if lockstep else 'now',
+                              start_delay_s=0.0 if lockstep else (
+                                  REALTIME_START_DELAY_S + scenario.warmup_s))))
+    nodes.append(NodePlan('controller', 'solartrack_control', 'controller',
+                          'solartrack_control.nodes.controller', dict(
+                              sim_time, algorithm=scenario.controller,
+                              **{'min_subscribers.commands': 1 + rec,
+                                 'min_subscribers.controller_state': 1 + rec})))
+    nodes.append(NodePlan('plant', 'solartrack_sim', 'plant', 'solartrack_sim.nodes.plant',
+                          dict(mode=mode, case=scenario.case, sensor=scenario.sensor,
+                               noise_std_rad=scenario.noise_std_rad, seed=scenario.seed,
+                               dt_s=scenario.dt_s,
+                               warmup_s=scenario.warmup_s if lockstep else 0.0,
+                               duration_s=duration,
+                               **{'min_subscribers.joint_states': 1 + rec,
+                                  'min_subscribers.ground_truth': 1 + rec,
+                                  'min_subscribers.energy': 1 + rec})))
+    return GraphPlan(mode, scenario, duration, tuple(nodes), record)

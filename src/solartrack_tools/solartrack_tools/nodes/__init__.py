@@ -1,0 +1,1 @@
+"""rclpy node shells of solartrack_tools (the metrics node)."""

@@ -1,0 +1,336 @@
+"""
+Start the live graph as separate node processes, watch it, and stop it cleanly.
+
+The nodes are solartrack_tools.graph's plan of the scenario: the sun reference, the plant,
+the controller, the metrics node and (with --record) the recorder, each a process of its own
+with its parameters in RUN/params.yaml. Scenario options mean what they mean for
+`solartrack simulate` (--config takes the same files). A status line shows every node's
+diagnostics and the metrics; Ctrl-C, SIGTERM or the end of --duration stops the nodes in order
+(the plant first, the recorder last, so the bag holds every message) and the summary is
+printed. The exit status is non-zero if a node died or failed.
+
+Example: solartrack up --controller aadrc --case disturbed --mode lockstep --duration 60
+         --start 12:00 --record runs/live
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from solartrack_tools.errors import ArgumentError
+
+#: Order in which the nodes are stopped: the source of data first, the recorder last.
+STOP_ORDER = ('plant', 'controller', 'sun_reference', 'metrics', 'recorder')
+
+
+def add_arguments(parser):
+    """
+    Declare the arguments of ``solartrack up``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+
+    """
+    parser.add_argument('--plant', default='sim', choices=('sim', 'stm32'),
+                        help='simulated plant (default) or the STM32 test bed (not yet)')
+    parser.add_argument('--mode', default='lockstep', choices=('lockstep', 'realtime'),
+                        help='lockstep: the plant publishes /clock and steps on each command '
+                             '(deterministic, as fast as the machine allows); realtime: 1 kHz '
+                             'wall clock (default lockstep)')
+    parser.add_argument('--duration', type=float,
+                        help='seconds of the window to run (default: the whole window)')
+    parser.add_argument('--record', metavar='DIR',
+                        help='record every topic of the graph into this bag directory')
+    parser.add_argument('--config', metavar='YAML', help='scenario file, as for simulate')
+    parser.add_argument('--controller', help='aadrc|assc|ladrc|pid (default aadrc)')
+    parser.add_argument('--case', help='undisturbed|disturbed|test_bed (default undisturbed)')
+    parser.add_argument('--start', help='start, HH:MM local solar time on day 93 (default 08:00)')
+    parser.add_argument('--end', help='end, HH:MM (default: --start plus --duration, else 20:00)')
+    parser.add_argument('--seed', type=int, help='noise/wind seed (default 0)')
+    parser.add_argument('--algorithm', choices=('cooper', 'spa'), help='sun reference')
+    parser.add_argument('--night', choices=('follow', 'stow'), help='below the horizon')
+    parser.add_argument('--sensor', choices=('encoder', 'ideal'), help='joint angle sensor')
+    parser.add_argument('--noise-deg', type=float, help='angle noise std [deg]')
+    parser.add_argument('--settle', type=float, help='settled metrics from this time [s]')
+    parser.add_argument('--warmup', type=float, help='closed-loop seconds before the window')
+    parser.add_argument('--quiet', action='store_true', help='no status lines')
+
+
+def scenario_from_args(args):
+    """Return the one Scenario the arguments describe (simulate's parsing and defaults)."""
+    import argparse
+
+    from solartrack_tools import simulate
+
+    values = {dest: getattr(args, dest, None) for dest in simulate.DEFAULTS}
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise ArgumentError('--duration', f'must be a positive number, got {args.duration}')
+    if values['end'] is None and args.duration is not None:
+        start = values['start'] or (simulate.resolve(argparse.Namespace(
+            config=args.config, **{k: None for k in simulate.DEFAULTS}))['start'])
+        start_h = simulate._hhmm('--start', start)
+        end_h = start_h + args.duration / 3600.0
+        values['end'] = f'{int(end_h):02d}:{(end_h - int(end_h)) * 60.0:.6f}'
+    namespace = argparse.Namespace(config=args.config, **values)
+    scenarios, _ = simulate.scenarios_from_args(namespace)
+    if len(scenarios) != 1:
+        raise ArgumentError('--controller', 'up runs one controller and one case at a time')
+    return scenarios[0]
+
+
+class _Monitor:
+    """An rclpy node in this process: the nodes' diagnostics and the metrics."""
+
+    def __init__(self):
+        from diagnostic_msgs.msg import DiagnosticArray
+        import rclpy
+        from rclpy.node import Node
+        from solartrack_bag import topics
+        from solartrack_msgs.msg import TrackingMetrics
+        from solartrack_node import qos
+        from solartrack_node.spin import make_executor
+
+        rclpy.init(args=['--ros-args', '-r', '__node:=solartrack_up'],
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.rclpy = rclpy
+        self.node = Node('solartrack_up')
+        self.status = {}
+        self.metrics = None
+        self.settled = None
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.on_diag,
+                                      qos.DIAGNOSTICS)
+        self.node.create_subscription(TrackingMetrics, topics.METRICS, self.on_metrics,
+                                      qos.STATUS)
+        self.node.create_subscription(TrackingMetrics, topics.METRICS_SETTLED,
+                                      self.on_settled, qos.STATUS)
+        self.executor = make_executor()
+        self.executor.add_node(self.node)
+
+    def on_diag(self, msg):
+        # One array per node: keep its worst task.
+        worst = None
+        for status in msg.status:
+            level = status.level[0] if isinstance(status.level, bytes) else int(status.level)
+            if worst is None or level > worst[0]:
+                worst = (level, status.message, status.hardware_id)
+        if worst is not None:
+            self.status[worst[2]] = worst[:2]
+
+    def on_metrics(self, msg):
+        self.metrics = msg
+
+    def on_settled(self, msg):
+        self.settled = msg
+
+    def spin(self, seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, deadline - time.monotonic())))
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+def _status_line(elapsed, monitor, plan, processes):
+    names = {0: 'ok', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
+    parts = []
+    for plan_node in plan.nodes:
+        name = plan_node.name
+        if processes[name].poll() is not None:
+            parts.append(f'{name}: exited {processes[name].returncode}')
+            continue
+        level, message = monitor.status.get(name, (None, ''))
+        parts.append(f'{name}: {names.get(level, "starting")}'
+                     + (f' ({message[:60]})' if level else ''))
+    m = monitor.metrics
+    progress = ''
+    if m is not None and m.samples:
+        d = math.degrees
+        progress = (f' | {m.duration_s:7.1f} s of {plan.duration_s:g} s, error rms az/el '
+                    f'{d(m.error_rms_rad[0]):.4f}/{d(m.error_rms_rad[1]):.4f} deg')
+    return f'[{elapsed:6.1f} s]{progress} | ' + ', '.join(parts)
+
+
+def _stop(process, name, log, timeout_s=10.0):
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            log(f'{name} did not stop within {timeout_s:g} s: killed')
+            process.kill()
+            process.wait()
+            return False
+    return True
+
+
+def run(args):
+    """
+    Run ``solartrack up``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+
+    Returns
+    -------
+    int
+        0 when every node ran and stopped cleanly, 1 otherwise.
+
+    """
+    from solartrack_tools import graph
+
+    if args.plant != 'sim':
+        raise ArgumentError('--plant', 'the STM32 bridge is not built yet (docs/graph.md); '
+                            'use --plant sim')
+    scenario = scenario_from_args(args)
+    record = None
+    if args.record:
+        record = Path(args.record)
+        if record.exists() and (not record.is_dir() or any(record.iterdir())):
+            raise ArgumentError('--record', f'{record} exists and is not an empty directory')
+        try:
+            record.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise ArgumentError('--record', f'cannot create {record.parent}: '
+                                f'{error.strerror}') from None
+    try:
+        the_plan = graph.plan(scenario, args.mode, args.duration,
+                              str(record) if record else None)
+    except ValueError as error:
+        raise ArgumentError('--duration', str(error)) from None
+    run_dir = Path(str(record) + '.run') if record else Path(
+        os.environ.get('TMPDIR', '/tmp')) / f'solartrack-up-{os.getpid()}'
+    (run_dir / 'logs').mkdir(parents=True, exist_ok=True)
+    params = run_dir / 'params.yaml'
+    params.write_text(the_plan.params_yaml(), encoding='utf-8')
+
+    def log(text):
+        print(f'solartrack up: {text}', file=sys.stderr, flush=True)
+
+    stop_requested = []
+
+    def handler(signum, frame):
+        stop_requested.append(signum)
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    env = dict(os.environ, PYTHONUNBUFFERED='1', ROS_LOG_DIR=str(run_dir / 'logs' / 'ros'),
+               RCUTILS_COLORIZED_OUTPUT='0')
+    processes = {}
+    monitor = None
+    failed = []
+    t0 = time.monotonic()
+    try:
+        monitor = _Monitor()
+        for node in the_plan.nodes:
+            out = open(run_dir / 'logs' / f'{node.name}.log', 'w', encoding='utf-8')
+            processes[node.name] = subprocess.Popen(
+                [sys.executable, '-m', node.module, '--ros-args', '-r',
+                 f'__node:={node.name}', '--params-file', str(params)],
+                stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+            out.close()
+        log(f'{args.mode} graph of {scenario.name} ({the_plan.duration_s:g} s from '
+            f'{args.start or scenario.start_h}), {len(processes)} nodes, logs in '
+            f'{run_dir / "logs"}')
+        last_line = 0.0
+        ends_by_itself = ('plant', 'metrics')
+        while not stop_requested:
+            monitor.spin(0.2)
+            dead = [n for n, p in processes.items() if p.poll() is not None]
+            if any(processes[n].returncode != 0 for n in dead) or any(
+                    n not in ends_by_itself for n in dead):
+                failed = [n for n in dead if processes[n].returncode != 0
+                          or n not in ends_by_itself]
+                break
+            if all(n in dead for n in ends_by_itself):
+                break
+            if not args.quiet and time.monotonic() - last_line > 2.0:
+                last_line = time.monotonic()
+                print(_status_line(last_line - t0, monitor, the_plan, processes),
+                      file=sys.stderr, flush=True)
+        if stop_requested:
+            log('stopping (signal)')
+        for name in STOP_ORDER:
+            if name in processes:
+                if name == 'recorder':
+                    monitor.spin(0.3)
+                if not _stop(processes[name], name, log):
+                    failed.append(name)
+        for name, process in processes.items():
+            if process.returncode not in (0, None) and name not in failed:
+                failed.append(name)
+        monitor.spin(0.2)
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+        if monitor is not None:
+            monitor.close()
+        for s, h in previous.items():
+            signal.signal(s, h)
+    wall = time.monotonic() - t0
+    for name in failed:
+        tail = (run_dir / 'logs' / f'{name}.log').read_text(encoding='utf-8').splitlines()[-5:]
+        log(f'node {name} failed (exit {processes[name].returncode}):\n    '
+            + '\n    '.join(tail))
+    summary = _summary(scenario, the_plan, monitor, wall, record)
+    (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
+    print(_format(summary))
+    if record:
+        print(f'bag in {record}; parameters, logs and summary.json in {run_dir}')
+    return 1 if failed or stop_requested and not summary.get('complete') else 0
+
+
+def _summary(scenario, the_plan, monitor, wall, record):
+    m = monitor.metrics if monitor else None
+    s = monitor.settled if monitor else None
+    out = {'name': scenario.name, 'mode': the_plan.mode, 'duration_s': the_plan.duration_s,
+           'wall_s': wall, 'bag': str(record) if record else None,
+           'complete': bool(m is not None and round(m.duration_s / scenario.dt_s)
+                            >= round(the_plan.duration_s / scenario.dt_s))}
+    if m is not None:
+        out.update({
+            'samples': int(m.samples), 'sim_s_per_wall_s': m.duration_s / max(wall, 1e-9),
+            'error_rms_rad': list(m.error_rms_rad), 'error_max_abs_rad': list(
+                m.error_max_abs_rad), 'pointing_error_rms_rad': m.pointing_error_rms_rad,
+            'pointing_error_max_rad': m.pointing_error_max_rad,
+            'estimation_index': m.estimation_index})
+    if s is not None:
+        out['settled'] = {'from_s': scenario.settle_s, 'samples': int(s.samples),
+                          'error_rms_rad': _finite_or_none(s.error_rms_rad),
+                          'error_max_abs_rad': _finite_or_none(s.error_max_abs_rad)
+                          if s.samples else None}
+    return out
+
+
+def _finite_or_none(values):
+    return [float(v) if math.isfinite(v) else None for v in values]
+
+
+def _format(summary):
+    if 'samples' not in summary:
+        return f'{summary["name"]}: no metrics received'
+    d = math.degrees
+    rms = summary['error_rms_rad']
+    mx = summary['error_max_abs_rad']
+    line = (f'{summary["name"]} ({summary["mode"]}): {summary["samples"]} samples, error rms '
+            f'az/el {d(rms[0]):.4f}/{d(rms[1]):.4f} deg, max {d(mx[0]):.4f}/{d(mx[1]):.4f} '
+            f'deg, {summary["sim_s_per_wall_s"]:.2f} x real time')
+    settled = summary.get('settled')
+    if settled and settled.get('error_max_abs_rad'):
+        smx = settled['error_max_abs_rad']
+        line += f'; settled max {d(smx[0]):.4f}/{d(smx[1]):.4f} deg'
+    elif settled is not None:
+        line += '; no settled samples'
+    return line
