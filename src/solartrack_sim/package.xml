@@ -24,6 +24,10 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>solartrack_msgs</exec_depend>
+  <exec_depend>solartrack_ephemeris</exec_depend>
+  <exec_depend>solartrack_bag</exec_depend>
+  <exec_depend>solartrack_node</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -14,8 +14,8 @@ import sys
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 import pytest
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_control', 'solartrack_ephemeris',
-                   'solartrack_sim', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_control',
+                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_sim', 'solartrack_tools')
 
 
 def console_scripts(package):

@@ -15,17 +15,17 @@ import sys
 
 import pytest
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_control', 'solartrack_ephemeris',
-                   'solartrack_sim', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_control',
+                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_sim', 'solartrack_tools')
 ALL_PACKAGES = PYTHON_PACKAGES + ('solartrack_msgs',)
 IGNORED = shutil.ignore_patterns('__pycache__', '*.egg-info', '*.pyc', 'build', 'install', 'log')
-# Node modules added to the copy only, to check setup.py's node discovery: a module with a
-# top-level main() becomes an executable; one without, or a private one, does not.
-PROBE_PACKAGE = 'solartrack_tools'
-PROBE_NODES = {
-    'probe_node.py': 'def main():\n    print("probe node ran")\n    return 0\n',
-    'not_a_node.py': 'def helper():\n    return 1\n',
-    '_private_node.py': 'def main():\n    return 0\n',
+# Every package's executables, as its setup.py lists them (explicit entry points).
+EXECUTABLES = {
+    'solartrack_bag': ['recorder'],
+    'solartrack_control': ['controller'],
+    'solartrack_ephemeris': ['sun_reference'],
+    'solartrack_sim': ['plant'],
+    'solartrack_tools': ['metrics', 'solartrack'],
 }
 
 pytestmark = pytest.mark.slow
@@ -47,13 +47,6 @@ def workspace(repo_root, tmp_path_factory):
     """Copy src/ into an empty directory and run ``colcon build --base-paths src`` there."""
     root = tmp_path_factory.mktemp('colcon_ws')
     shutil.copytree(os.path.join(repo_root, 'src'), root / 'src', ignore=IGNORED)
-    nodes = root / 'src' / PROBE_PACKAGE / PROBE_PACKAGE / 'nodes'
-    nodes.mkdir(exist_ok=True)
-    if not (nodes / '__init__.py').exists():
-        (nodes / '__init__.py').write_text('"""Node shells."""\n')
-    for name, source in PROBE_NODES.items():
-        assert not (nodes / name).exists(), f'{name} exists in src: rename the probe'
-        (nodes / name).write_text(source)
     env = clean_env(AMENT_PREFIX_PATH=sys.prefix, CMAKE_PREFIX_PATH=sys.prefix)
     result = subprocess.run(
         [os.path.join(os.path.dirname(sys.executable), 'colcon'), 'build', '--base-paths', 'src',
@@ -128,12 +121,22 @@ def test_umbrella_runs_from_the_install_tree(workspace):
     assert module.startswith(str(workspace / 'install' / 'solartrack_tools'))
 
 
-def test_node_modules_with_main_become_executables(workspace):
-    scripts = installed_console_scripts(workspace / 'install', PROBE_PACKAGE)
-    assert 'probe_node' in scripts
-    assert 'not_a_node' not in scripts and '_private_node' not in scripts
-    exe = f'install/{PROBE_PACKAGE}/lib/{PROBE_PACKAGE}/probe_node'
-    result = subprocess.run(['bash', '-c', f'source install/setup.bash && {exe}'],
-                            cwd=workspace, env=clean_env(), capture_output=True, text=True,
-                            timeout=120)
-    assert (result.returncode, result.stdout) == (0, 'probe node ran\n'), result.stderr
+def test_every_executable_is_installed_and_the_launch_files_are_shared(workspace):
+    install = workspace / 'install'
+    for package in PYTHON_PACKAGES:
+        assert installed_console_scripts(install, package) == EXECUTABLES.get(package, [])
+    share = install / 'solartrack_bringup' / 'share' / 'solartrack_bringup'
+    assert sorted(os.listdir(share / 'launch')) == sorted(
+        os.listdir(workspace / 'src' / 'solartrack_bringup' / 'launch'))
+    assert (share / 'config' / 'graph.yaml').is_file()
+
+
+def test_a_node_starts_from_the_install_tree(workspace):
+    exe = 'install/solartrack_control/lib/solartrack_control/controller'
+    script = f'source install/setup.bash && {exe} --ros-args -p algorithm:=mpc'
+    result = subprocess.run(['bash', '-c', script], cwd=workspace, env=clean_env(
+        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID='9'), capture_output=True,
+        text=True, timeout=120)
+    # The node imported everything it needs from the install tree and refused the parameter.
+    assert result.returncode == 2, result.stderr
+    assert 'algorithm' in result.stderr and 'mpc' in result.stderr

@@ -6,6 +6,7 @@ package.xml files are parsed with catkin_pkg, the parser colcon and rosdep use.
 
 import configparser
 import importlib.metadata
+import importlib.util
 import os
 import re
 import sys
@@ -14,11 +15,21 @@ from catkin_pkg.package import parse_package
 import pytest
 import yaml
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_control', 'solartrack_ephemeris',
-                   'solartrack_sim', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_control',
+                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_sim', 'solartrack_tools')
 ALL_PACKAGES = PYTHON_PACKAGES + ('solartrack_msgs',)
 NODE_DEPENDENCIES = {'rclpy', 'std_msgs', 'sensor_msgs', 'diagnostic_msgs', 'rosgraph_msgs',
-                     'solartrack_msgs'}
+                     'solartrack_msgs', 'solartrack_node'}
+# The packages with node shells, and each one's executables (explicit entry points).
+EXECUTABLES = {
+    'solartrack_bag': {'recorder'},
+    'solartrack_control': {'controller'},
+    'solartrack_ephemeris': {'sun_reference'},
+    'solartrack_sim': {'plant'},
+    'solartrack_tools': {'metrics', 'solartrack'},
+}
+# ROS packages a real Jazzy install has that the PyPI wheels do not (the launch files' needs).
+UPSTREAM_ROS_PACKAGES = {'launch', 'launch_ros'}
 # What each package's cores need (the issue and design.md), as rosdep keys.
 LIBRARY_DEPENDENCIES = {
     'solartrack_ephemeris': {'python3-numpy', 'python3-scipy', 'python3-numba',
@@ -77,8 +88,9 @@ def test_python_package_manifest(manifests, name):
     manifest = manifests[name]
     assert manifest.get_build_type() == 'ament_python'
     exec_depends = {d.name for d in manifest.exec_depends}
-    assert NODE_DEPENDENCIES <= exec_depends
-    assert LIBRARY_DEPENDENCIES[name] <= exec_depends
+    if name in EXECUTABLES:
+        assert NODE_DEPENDENCIES <= exec_depends
+    assert LIBRARY_DEPENDENCIES.get(name, set()) <= exec_depends
 
 
 def test_msgs_manifest(manifests):
@@ -109,7 +121,8 @@ def test_every_dependency_key_resolves(manifests, custom_rosdep_keys, repo_root)
         for dep in (manifest.build_depends + manifest.buildtool_depends + manifest.exec_depends
                     + manifest.test_depends):
             if not (dep.name in ALL_PACKAGES or dep.name in ros_packages
-                    or dep.name in UPSTREAM_ROSDEP_KEYS or dep.name in custom_rosdep_keys):
+                    or dep.name in UPSTREAM_ROSDEP_KEYS or dep.name in custom_rosdep_keys
+                    or dep.name in UPSTREAM_ROS_PACKAGES):
                 unknown.add((manifest.name, dep.name))
     assert unknown == set()
 
@@ -138,6 +151,26 @@ def test_python_package_scaffolding(repo_root, name):
         source = f.read()
     assert f"PACKAGE_NAME = '{name}'" in source
     assert 'find_packages(' in source
+
+
+@pytest.mark.parametrize('name', PYTHON_PACKAGES)
+def test_entry_points_name_every_node_module(repo_root, name):
+    """setup.py lists its executables explicitly; each nodes/<exe>.py with main() is one."""
+    with open(os.path.join(repo_root, 'src', name, 'setup.py'), encoding='utf-8') as f:
+        listed = dict(re.findall(r"'(\w+) = ([\w.]+):main'", f.read()))
+    assert set(listed) == EXECUTABLES.get(name, set())
+    nodes = os.path.join(repo_root, 'src', name, name, 'nodes')
+    modules = set()
+    if os.path.isdir(nodes):
+        for filename in os.listdir(nodes):
+            if filename.endswith('.py') and not filename.startswith('_'):
+                with open(os.path.join(nodes, filename), encoding='utf-8') as f:
+                    if re.search(r'^def main\(', f.read(), re.M):
+                        modules.add(f'{name}.nodes.{filename[:-3]}')
+    assert modules <= set(listed.values())
+    for exe, module in listed.items():
+        spec = importlib.util.find_spec(module)
+        assert spec is not None, f'{exe} = {module}: no such module'
 
 
 @pytest.mark.parametrize('name', PYTHON_PACKAGES)

@@ -120,7 +120,7 @@ class Template:
             codec.pack_into(buffer, offset, t_ns // 1_000_000_000, t_ns % 1_000_000_000)
         return write
 
-    def bytes(self):
+    def payload(self):
         """Return the current message (a copy, safe to hand to the middleware)."""
         return bytes(self.buffer)
 

@@ -66,7 +66,7 @@ class _Stream:
         self.samples = np.zeros((0, 2))
         self.index = 0
 
-    def next(self):
+    def draw(self):
         if self.index >= self.samples.shape[0]:
             self.samples = self.rng.standard_normal((self.block, 2))
             self.index = 0
@@ -137,7 +137,7 @@ class PlantLoop:
                       ('enc', True): cases.STREAM_ENCODER_WARMUP,
                       ('wind', True): cases.STREAM_WIND_WARMUP}[key]
             stream = self._streams[key] = _Stream(self._seed, number, self._block)
-        return stream.next()
+        return stream.draw()
 
     def measure(self):
         """

@@ -175,5 +175,5 @@ class LiveMetrics:
         return int(round((t_ns - self.t0_ns) / self.dt_ns))
 
     def metrics(self, block=0):
-        """Return the decoded metrics (block 0: whole window, 1: settled)."""
+        """Decode the accumulator: block 0 is the whole window, block 1 the settled part."""
         return mt.decode(self.acc, block)

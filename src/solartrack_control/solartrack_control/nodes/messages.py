@@ -59,7 +59,7 @@ class CommandWriter:
     def encode(self, u1, u2):
         """Return the serialized command. [N m]."""
         self._data(u1, u2)
-        return self.template.bytes()
+        return self.template.payload()
 
 
 class StateWriter:
@@ -108,4 +108,4 @@ class StateWriter:
         self._compute(compute_s)
         self._period(period_error_s)
         self._latency(latency_s)
-        return self.template.bytes()
+        return self.template.payload()

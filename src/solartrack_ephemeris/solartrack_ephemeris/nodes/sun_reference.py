@@ -59,8 +59,8 @@ PARAMS = [
           read_only=True),
     Param('duration_s', 43200.0, 'site: window length. [s]', read_only=True, low=60.0,
           high=7 * 86400.0),
-    Param('time_base', 'table', "table: the window at its own UTC time; now: replayed from "
-          "the node's start.", read_only=True, choices=('table', 'now')),
+    Param('time_base', 'table', 'table: the window at its own UTC time; now: replayed from '
+          'the start of the node.', read_only=True, choices=('table', 'now')),
     Param('start_delay_s', 0.0, 'time_base now: the window starts this long after the node. '
           '[s]', read_only=True, low=0.0, high=3600.0),
     Param('publish_rate_hz', 10.0, 'Rate of /solartrack/sun_reference. [Hz]', read_only=True,

@@ -40,7 +40,7 @@ class JointStateWriter:
         self._position(q1, q2)
         self._velocity(v1, v2)
         self._effort(e1, e2)
-        return self.template.bytes()
+        return self.template.payload()
 
 
 class EnergyWriter:
@@ -63,7 +63,7 @@ class EnergyWriter:
         f[3](integrals[0], integrals[1])
         f[4](integrals[2], integrals[3])
         f[5](integrals[4], integrals[5])
-        return self.template.bytes()
+        return self.template.payload()
 
 
 class ClockWriter:
@@ -76,4 +76,4 @@ class ClockWriter:
     def encode(self, t_ns):
         """Return the serialized clock message. [ns]."""
         self._stamp(t_ns)
-        return self.template.bytes()
+        return self.template.payload()

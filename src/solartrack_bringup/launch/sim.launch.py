@@ -1,0 +1,80 @@
+"""
+Start the simulated solartrack graph: sun reference, plant, controller, metrics, recorder.
+
+ros2 launch solartrack_bringup sim.launch.py controller:=aadrc case:=disturbed mode:=lockstep
+ros2 launch solartrack_bringup sim.launch.py record:=true bag:=/tmp/run1 duration_s:=60.0
+
+The same graph as ``solartrack up`` (solartrack_tools.graph): in lockstep the plant publishes
+/clock and every other node uses sim time; in realtime the window is replayed from the start
+of the sun reference node (plus start_delay_s) on the wall clock. The parameters file
+(default: this package's config/graph.yaml) holds the scenario; the arguments override it.
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, Shutdown
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+
+
+def generate_launch_description():
+    """Return the graph's launch description."""
+    default_params = os.path.join(get_package_share_directory('solartrack_bringup'), 'config',
+                                  'graph.yaml')
+    params_file = LaunchConfiguration('params_file')
+    mode = LaunchConfiguration('mode')
+    record = LaunchConfiguration('record')
+    duration = ParameterValue(LaunchConfiguration('duration_s'), value_type=float)
+    lockstep = PythonExpression(["'", mode, "' == 'lockstep'"])
+    # Readiness: each producer waits for its consumers; the recorder is one more.
+    consumers = PythonExpression(["2 if '", record, "' == 'true' else 1"])
+    metrics_consumers = PythonExpression(["1 if '", record, "' == 'true' else 0"])
+    return LaunchDescription([
+        DeclareLaunchArgument('params_file', default_value=default_params,
+                              description='ROS 2 parameters file of the graph'),
+        DeclareLaunchArgument('mode', default_value='realtime',
+                              choices=['realtime', 'lockstep'],
+                              description='lockstep: the plant publishes /clock'),
+        DeclareLaunchArgument('controller', default_value='aadrc',
+                              choices=['aadrc', 'assc', 'ladrc', 'pid']),
+        DeclareLaunchArgument('case', default_value='undisturbed',
+                              choices=['undisturbed', 'disturbed', 'test_bed']),
+        DeclareLaunchArgument('duration_s', default_value='0.0',
+                              description='seconds of the window to run (0: until stopped)'),
+        DeclareLaunchArgument('start_delay_s', default_value='5.0',
+                              description='realtime: the window starts this long after launch'),
+        DeclareLaunchArgument('record', default_value='false', choices=['true', 'false']),
+        DeclareLaunchArgument('bag', default_value='',
+                              description='bag directory of the recorder (record:=true)'),
+        Node(package='solartrack_bag', executable='recorder', name='recorder',
+             condition=IfCondition(record),
+             parameters=[{'use_sim_time': lockstep, 'output': LaunchConfiguration('bag')}]),
+        Node(package='solartrack_tools', executable='metrics', name='metrics',
+             parameters=[params_file, {
+                 'use_sim_time': lockstep, 'duration_s': duration,
+                 'join': PythonExpression(["'stamp' if '", mode, "' == 'lockstep' else 'latest'"]),
+                 'min_subscribers.metrics': metrics_consumers}]),
+        Node(package='solartrack_ephemeris', executable='sun_reference', name='sun_reference',
+             parameters=[params_file, {
+                 'use_sim_time': lockstep,
+                 'time_base': PythonExpression(["'table' if '", mode,
+                                                "' == 'lockstep' else 'now'"]),
+                 'start_delay_s': ParameterValue(LaunchConfiguration('start_delay_s'),
+                                                 value_type=float)}]),
+        Node(package='solartrack_control', executable='controller', name='controller',
+             parameters=[params_file, {
+                 'use_sim_time': lockstep, 'algorithm': LaunchConfiguration('controller'),
+                 'min_subscribers.commands': consumers,
+                 'min_subscribers.controller_state': consumers}]),
+        # The plant ends the run (duration_s): the launch shuts the graph down with it.
+        Node(package='solartrack_sim', executable='plant', name='plant', on_exit=Shutdown(),
+             parameters=[params_file, {
+                 'mode': mode, 'case': LaunchConfiguration('case'), 'duration_s': duration,
+                 'min_subscribers.joint_states': consumers,
+                 'min_subscribers.ground_truth': consumers,
+                 'min_subscribers.energy': consumers}]),
+    ])
