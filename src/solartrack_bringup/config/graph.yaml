@@ -31,13 +31,13 @@ plant:
     noise_std_rad: 0.0
     seed: 0
     dt_s: 0.001
-    command_timeout_s: 0.005   # realtime: no command for this long -> zero torque
+    command_timeout_s: 0.05    # realtime: no command for this long -> zero torque
 
 controller:
   ros__parameters:
     algorithm: aadrc           # aadrc | assc | ladrc | pid
     trigger: measurement       # a tick per /joint_states message | timer
-    stale_after_s: 0.01        # older or missing measurements -> the safe command [s]
+    stale_after_s: 0.05        # older or missing measurements -> the safe command [s]
 
 metrics:
   ros__parameters:

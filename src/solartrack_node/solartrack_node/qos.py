@@ -9,6 +9,10 @@ QoS profiles of the solartrack graph (docs/graph.md, "QoS").
   instead (Fast DDS blocks a keep-all writer whose readers' histories are full): in lockstep
   the run then goes at the pace of its slowest consumer, as a lossless simulation must
   (docs/graph.md, "QoS").
+- :data:`LATEST`: a realtime loop's own input (the controller's measurements, the plant's
+  commands): reliable, keep the last 1. A realtime tick acts on the newest sample; a backlog
+  of old ones would only be stale (measured: with keep-all, a stall of the 2-core machine
+  left the controller working through a queue of measurements older than 10 ms).
 - :data:`LATCHED`: the reference trajectory: reliable, transient local, depth 1, so a
   controller started later still receives the current trajectory (as ``/robot_description``).
 - :data:`STATUS`: slower status topics (sun reference, metrics): reliable, depth 10.
@@ -19,6 +23,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 LOOP = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -16,6 +16,7 @@ The executor is rclpy's EventsExecutor (measured best at 1 kHz here, docs/graph.
 ``SOLARTRACK_EXECUTOR=single`` selects the SingleThreadedExecutor instead (benchmarks).
 """
 
+import gc
 import os
 import signal
 import sys
@@ -25,6 +26,20 @@ import traceback
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions
+import rclpy.task
+
+
+def settle_memory():
+    """
+    Collect garbage once and freeze what is left out of later collections.
+
+    A node's heap after start-up (rclpy, numpy, numba, the reference trajectory) holds some
+    hundred thousand objects; each full collection of them stalled a 1 kHz loop for several
+    milliseconds about once a second (docs/graph.md, "Timing"). Frozen objects are never
+    scanned again; the few objects a tick allocates stay in the young generations.
+    """
+    gc.collect()
+    gc.freeze()
 
 
 def make_executor(context=None):
@@ -48,7 +63,9 @@ def run(node_factory, args=None, executable=None):
         define ``finished`` (bool attribute: stop spinning), ``shutdown()`` (called before the
         node is destroyed), ``exit_code`` (int, default 0), and ``drain_s`` with
         ``idle_s()``: after the stop, spin on until nothing arrived for ``drain_s`` (at most
-        ten times that), so a recorder takes the messages still queued.
+        ten times that), so a recorder takes the messages still queued; ``batch_period_s``:
+        a passive consumer (metrics, recorder) sleeps that long between batches of callbacks
+        (docs/graph.md: a wake-up costs 100-150 us of CPU here, a queued message 20-30 us).
     args : list of str, optional
         Command-line arguments (``--ros-args ...``).
     executable : str, optional
@@ -68,7 +85,10 @@ def run(node_factory, args=None, executable=None):
         stop.set()
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    # Kept until the process ends: a signal during shutdown (a launch stopping everything
+    # while this node finishes by itself) must not turn a clean end into a kill.
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, handler)
     node = None
     status = 0
     try:
@@ -79,9 +99,18 @@ def run(node_factory, args=None, executable=None):
             return 2
         executor = make_executor()
         executor.add_node(node)
+        settle_memory()
+        batch_s = getattr(node, 'batch_period_s', 0.0)
+        never = rclpy.task.Future()
         try:
             while not stop.is_set() and not getattr(node, 'finished', False) and rclpy.ok():
-                executor.spin_once(timeout_sec=0.05)
+                if batch_s:
+                    # A passive consumer: wake every batch_s and take what queued up, so it
+                    # pays one wake-up per batch instead of one per message.
+                    time.sleep(batch_s)
+                    executor.spin_until_future_complete(never, timeout_sec=0.001)
+                else:
+                    executor.spin_once(timeout_sec=0.05)
         except Exception:  # a bug: say so loudly, stop, exit non-zero
             node.get_logger().fatal(f'unhandled error, stopping:\n{traceback.format_exc()}')
             status = 1
@@ -103,5 +132,3 @@ def run(node_factory, args=None, executable=None):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-        for s, h in previous.items():
-            signal.signal(s, h)

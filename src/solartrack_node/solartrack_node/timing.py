@@ -17,6 +17,8 @@ Definitions (docs/graph.md, "Timing"):
 
 import math
 
+import numpy as np
+
 
 class TickStats:
     """
@@ -39,9 +41,9 @@ class TickStats:
         self.deadline_misses = 0
         self.max_period_error_ns = 0
         self.max_compute_ns = 0
-        self._period_err = [0] * self.window
-        self._compute = [0] * self.window
-        self._latency = [0] * self.window
+        self._period_err = np.zeros(self.window, dtype=np.int64)
+        self._compute = np.zeros(self.window, dtype=np.int64)
+        self._latency = np.zeros(self.window, dtype=np.int64)
         self._n_period = 0
         self._n_latency = 0
 
@@ -95,17 +97,19 @@ class TickStats:
                 ('period_error', self._period_err, self._n_period),
                 ('compute', self._compute, self.ticks),
                 ('latency', self._latency, self._n_latency)):
-            data = sorted(abs(v) for v in values[:min(count, self.window)])
+            data = np.sort(np.abs(values[:min(count, self.window)]))
             out[f'{name}_p50_s'] = _percentile(data, 0.50)
             out[f'{name}_p99_s'] = _percentile(data, 0.99)
-            out[f'{name}_max_s'] = data[-1] / 1e9 if data else math.nan
+            out[f'{name}_max_s'] = float(data[-1]) / 1e9 if data.size else math.nan
         out['max_period_error_run_s'] = abs(self.max_period_error_ns) / 1e9
         out['max_compute_run_s'] = self.max_compute_ns / 1e9
         return out
 
 
 def _percentile(sorted_values, q):
-    if not sorted_values:
+    # The nearest-rank percentile of sorted values (no interpolation). [ns -> s]
+    n = sorted_values.size
+    if not n:
         return math.nan
-    index = min(len(sorted_values) - 1, max(0, math.ceil(q * len(sorted_values)) - 1))
-    return sorted_values[index] / 1e9
+    index = min(n - 1, max(0, math.ceil(q * n) - 1))
+    return float(sorted_values[index]) / 1e9

@@ -102,6 +102,7 @@ class _Monitor:
         self.rclpy = rclpy
         self.node = Node('solartrack_up')
         self.status = {}
+        self.values = {}
         self.metrics = None
         self.settled = None
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.on_diag,
@@ -117,6 +118,8 @@ class _Monitor:
         # One array per node: keep its worst task.
         worst = None
         for status in msg.status:
+            self.values.setdefault(status.hardware_id, {}).update(
+                {f'{status.name.split(": ", 1)[-1]}: {kv.key}': kv.value for kv in status.values})
             level = status.level[0] if isinstance(status.level, bytes) else int(status.level)
             if worst is None or level > worst[0]:
                 worst = (level, status.message, status.hardware_id)
@@ -158,6 +161,28 @@ def _status_line(elapsed, monitor, plan, processes):
         progress = (f' | {m.duration_s:7.1f} s of {plan.duration_s:g} s, error rms az/el '
                     f'{d(m.error_rms_rad[0]):.4f}/{d(m.error_rms_rad[1]):.4f} deg')
     return f'[{elapsed:6.1f} s]{progress} | ' + ', '.join(parts)
+
+
+class _Usage:
+    """CPU time and resident memory of the node processes, read from /proc (Linux)."""
+
+    def __init__(self):
+        self.cpu_s = {}
+        self.rss_max_mb = {}
+        self.ticks = os.sysconf('SC_CLK_TCK') if hasattr(os, 'sysconf') else 100
+
+    def sample(self, processes):
+        for name, process in processes.items():
+            try:
+                with open(f'/proc/{process.pid}/stat', encoding='ascii') as f:
+                    fields = f.read().rsplit(')', 1)[1].split()
+                with open(f'/proc/{process.pid}/status', encoding='ascii') as f:
+                    rss_kb = next(int(line.split()[1]) for line in f
+                                  if line.startswith('VmRSS:'))
+            except (OSError, StopIteration, IndexError, ValueError):
+                continue
+            self.cpu_s[name] = (int(fields[11]) + int(fields[12])) / self.ticks
+            self.rss_max_mb[name] = max(self.rss_max_mb.get(name, 0.0), rss_kb / 1024.0)
 
 
 def _stop(process, name, log, timeout_s=10.0):
@@ -227,6 +252,7 @@ def run(args):
     env = dict(os.environ, PYTHONUNBUFFERED='1', ROS_LOG_DIR=str(run_dir / 'logs' / 'ros'),
                RCUTILS_COLORIZED_OUTPUT='0')
     processes = {}
+    usage = _Usage()
     monitor = None
     failed = []
     t0 = time.monotonic()
@@ -246,6 +272,7 @@ def run(args):
         ends_by_itself = ('plant', 'metrics')
         while not stop_requested:
             monitor.spin(0.2)
+            usage.sample(processes)
             dead = [n for n, p in processes.items() if p.poll() is not None]
             if any(processes[n].returncode != 0 for n in dead) or any(
                     n not in ends_by_itself for n in dead):
@@ -285,6 +312,11 @@ def run(args):
         log(f'node {name} failed (exit {processes[name].returncode}):\n    '
             + '\n    '.join(tail))
     summary = _summary(scenario, the_plan, monitor, wall, record)
+    summary['nodes'] = {
+        name: {'cpu_s': usage.cpu_s.get(name), 'exit': processes[name].returncode,
+               'rss_max_mb': usage.rss_max_mb.get(name),
+               'diagnostics': monitor.values.get(name, {}) if monitor else {}}
+        for name in processes}
     (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
     print(_format(summary))
     if record:

@@ -48,6 +48,8 @@ class RecorderNode(Node):
     """Shell around BagWriter: one serialized subscription per topic."""
 
     drain_s = 0.2
+    #: A passive consumer: callbacks in batches every 10 ms (solartrack_node.spin).
+    batch_period_s = 0.01
 
     def __init__(self):
         super().__init__('recorder')

@@ -23,7 +23,7 @@ import time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from solartrack_bag import CdrError, topics
+from solartrack_bag import CdrError, topics, wire
 from solartrack_control import CONTROLLERS, layout
 from solartrack_control.loop import ControlLoop, DEFAULT_LIMITS_RAD
 from solartrack_control.nodes.messages import CommandWriter, MeasurementReader, StateWriter
@@ -31,7 +31,7 @@ from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import ControllerState
 from solartrack_node import diagnostics, qos
 from solartrack_node.params import build_dataclass, dataclass_params, declare, on_set, Param
-from solartrack_node.spin import run
+from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
@@ -41,7 +41,7 @@ ALGORITHM = Param('algorithm', 'aadrc', 'Control law.', read_only=True,
 COMMON = [
     Param('trigger', 'measurement', 'Run a tick per measurement, or on a 1 kHz timer.',
           read_only=True, choices=('measurement', 'timer')),
-    Param('stale_after_s', 0.01, 'A measurement older than this, or none for this long, '
+    Param('stale_after_s', 0.05, 'A measurement older than this, or none for this long, '
           'gives the safe command. [s]', low=1e-4, high=60.0),
     Param('position_min_rad', [lo for lo, _ in DEFAULT_LIMITS_RAD],
           'Lowest accepted measured angle per joint (azimuth, elevation). [rad]'),
@@ -82,6 +82,7 @@ class ControllerNode(Node):
         self.commands = CommandWriter()
         rows, cols = self._layout_sizes(config)
         self.states = StateWriter(algorithm, rows, cols)
+        self.warm_up(config)
         self.pub_cmd = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS, qos.LOOP)
         self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE,
                                                qos.LOOP)
@@ -112,6 +113,27 @@ class ControllerNode(Node):
 
     def _limits(self, values):
         return tuple(zip(values['position_min_rad'], values['position_max_rad']))
+
+    def warm_up(self, config):
+        """
+        Run the whole tick path once on made-up data, so the first real tick is not slow.
+
+        The first call of each jitted kernel loads it from numba's cache and the first pass
+        through the codecs builds their layouts: together tens of milliseconds, which in
+        realtime left the mount without a command for 30 ms at the start (docs/graph.md).
+        """
+        probe = ControlLoop(config)
+        hold = [[1.0, 0.5], [1.0, 0.5]]
+        rest = [[0.0, 0.0], [0.0, 0.0]]
+        probe.follower.set_knots(trajectory.Knots(0, 10 ** 10, hold, rest, rest))
+        sample = wire.Template('sensor_msgs/msg/JointState', {
+            'name': list(trajectory.JOINT_NAMES), 'position': [1.0, 0.5]}).payload()
+        for _ in range(3):
+            t_ns, q1, q2, _ = self.reader.read(sample)
+            probe.step(t_ns, q1, q2, config.dt_s, t_ns)
+            self.commands.encode(*probe.effort)
+            self.states.encode(t_ns, q1, q2, probe.ref, probe.out, 0.0, 0.0, 0.0)
+        self.reader = MeasurementReader()
 
     def _layout_sizes(self, config):
         probe = ControlLoop(config)
@@ -151,6 +173,7 @@ class ControllerNode(Node):
                                  diagnostics.ERROR)
             return
         self.problems.clear('bad_trajectory')
+        settle_memory()
         table = self.loop.follower.table
         self.get_logger().info(f'reference trajectory: {table.n_knots} knots over '
                                f'{table.duration_s:.0f} s')
@@ -164,8 +187,9 @@ class ControllerNode(Node):
                 < self.values['min_subscribers.controller_state']):
             return
         self.ready_timer.cancel()
-        self.sub_meas = self.create_subscription(JointState, topics.JOINT_STATES,
-                                                 self.on_measurement, qos.LOOP, raw=True)
+        self.sub_meas = self.create_subscription(
+            JointState, topics.JOINT_STATES, self.on_measurement,
+            qos.LATEST if self.realtime else qos.LOOP, raw=True)
         if self.trigger == 'timer':
             self.tick_timer = self.create_timer(self.dt_s, self.on_timer)
         self.get_logger().info('taking measurements')
@@ -205,7 +229,8 @@ class ControllerNode(Node):
             self.problems.report('no_measurement', f'no /joint_states for '
                                  f'{(now - self.last_measurement_ns) / 1e9:.3f} s: safe command')
             self.loop.write_safe()
-            self.publish(time.perf_counter_ns(), now, float('nan'), float('nan'), None)
+            self.publish(time.perf_counter_ns(), now, float('nan'), float('nan'), None,
+                         tick=False)
 
     # ------------------------------------------------------------------ the tick
     def now_ns(self):
@@ -227,16 +252,18 @@ class ControllerNode(Node):
                                  'safe command')
         self.publish(start_ns, t_ns, q1, q2, now)
 
-    def publish(self, start_ns, t_ns, q1, q2, now):
+    def publish(self, start_ns, t_ns, q1, q2, now, tick=True):
         """Publish the command, then the state with this tick's timing."""
         out = self.loop.out
         self.pub_cmd.publish(self.commands.encode(out[layout.OUT_EFFORT],
                                                   out[layout.OUT_EFFORT + 1]))
         done_ns = time.perf_counter_ns()
-        period = None if self.last_start_ns is None else start_ns - self.last_start_ns
-        self.last_start_ns = start_ns
-        latency = (now - t_ns) if now is not None else None
-        self.stats.record(period, done_ns - start_ns, latency)
+        period = None if self.last_start_ns is None or not tick else (
+            start_ns - self.last_start_ns)
+        latency = (now - t_ns) if now is not None and tick else None
+        if tick:
+            self.last_start_ns = start_ns
+            self.stats.record(period, done_ns - start_ns, latency)
         self.pub_state.publish(self.states.encode(
             t_ns, q1, q2, self.loop.ref, out, (done_ns - start_ns) / 1e9,
             float('nan') if period is None else (period - self.dt_ns) / 1e9,

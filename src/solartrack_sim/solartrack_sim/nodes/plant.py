@@ -19,6 +19,7 @@ to the plant), ``/diagnostics``, and in lockstep ``/clock``. Each tick is
   ``command_timeout_s`` -> zero torque. It too starts once its consumers are in.
 """
 
+import sys
 import threading
 import time
 
@@ -31,7 +32,7 @@ from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import Energy
 from solartrack_node import diagnostics, qos
 from solartrack_node.params import declare, Param
-from solartrack_node.spin import run
+from solartrack_node.spin import run, settle_memory
 from solartrack_sim import cases
 from solartrack_sim.errors import SimError
 from solartrack_sim.loop import PlantLoop, validate_command
@@ -61,8 +62,9 @@ PARAMS = [
           read_only=True, low=0.0, high=1e6),
     Param('initial_position_rad', [], 'Start pose (azimuth, elevation); empty: the '
           'reference at the start. [rad]', read_only=True, kind='double_array'),
-    Param('command_timeout_s', 0.005, 'Realtime: no command for this long -> zero torque. [s]',
-          low=1e-4, high=10.0),
+    Param('command_timeout_s', 0.05, 'Realtime: no command for this long -> zero torque; '
+          'shorter gaps hold the last command, as a driver holds its duty. [s]', low=1e-4,
+          high=10.0),
     Param('clock_period_steps', 1, 'Lockstep: publish /clock every this many steps.',
           read_only=True, low=1, high=1000),
     Param('min_subscribers.joint_states', 1, 'Subscribers of /joint_states to wait for before '
@@ -99,8 +101,9 @@ class PlantNode(Node):
         self.pub_energy = self.create_publisher(Energy, topics.ENERGY, qos.LOOP)
         self.pub_clock = (self.create_publisher(ClockMsg, topics.CLOCK, qos.LOOP)
                           if self.lockstep else None)
-        self.sub_cmd = self.create_subscription(Float64MultiArray, topics.EFFORT_COMMANDS,
-                                                self.on_command, qos.LOOP, raw=True)
+        self.sub_cmd = self.create_subscription(
+            Float64MultiArray, topics.EFFORT_COMMANDS, self.on_command,
+            qos.LOOP if self.lockstep else qos.LATEST, raw=True)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
                                  self.on_trajectory, qos.LATCHED)
         self.follower = trajectory.ReferenceFollower()
@@ -118,6 +121,7 @@ class PlantNode(Node):
         self.caught_up = 0
         self.unexpected = 0
         self.thread = None
+        self.first_wait_ns = None
         self.stop = threading.Event()
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.start_timer = self.create_timer(0.02, self.try_start, clock=self.wall)
@@ -137,6 +141,7 @@ class PlantNode(Node):
                 [p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec
                  for p in msg.points], pos, zero, zero)
             self.follower.set_knots(knots)
+            settle_memory()
         except (ValueError, IndexError) as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}')
 
@@ -177,12 +182,24 @@ class PlantNode(Node):
         self.start_timer.cancel()
         self.get_logger().info(f'stepping from tick {k_start}, q0 = ({q0[0]:.6f}, '
                                f'{q0[1]:.6f}) rad')
-        if self.lockstep:
-            self.publish_state()
-        else:
-            self.thread = threading.Thread(target=self.realtime_loop, name='plant-1kHz',
-                                           daemon=True)
-            self.thread.start()
+        self.publish_state()
+        if not self.lockstep:
+            # Bumpless start: the 1 kHz loop starts with the first command (the engine applies
+            # one from tick 0; zero torque meanwhile would let the elevation sag).
+            self.first_timer = self.create_timer(0.001, self.start_realtime, clock=self.wall)
+
+    def start_realtime(self):
+        """Start the 1 kHz thread once the first command arrived (or after a second)."""
+        waited = time.monotonic_ns() - (self.first_wait_ns or time.monotonic_ns())
+        self.first_wait_ns = self.first_wait_ns or time.monotonic_ns()
+        if self.latest_ns is None and waited < 1_000_000_000:
+            return
+        self.first_timer.cancel()
+        # The executor thread takes commands; hand the GIL over quickly to the 1 kHz loop.
+        sys.setswitchinterval(2e-4)
+        self.thread = threading.Thread(target=self.realtime_loop, name='plant-1kHz',
+                                       daemon=True)
+        self.thread.start()
 
     def _consumers_ready(self):
         v = self.values
@@ -279,6 +296,12 @@ class PlantNode(Node):
         """Step on absolute deadlines of the wall clock; catch up after a stall."""
         timeout_ns = int(self.values['command_timeout_s'] * 1e9)
         wall_to_mono = time.monotonic_ns() - time.time_ns()
+        # The state of the first tick is out and its command in: apply it; the mount stood
+        # still while the first command was awaited, so the clock resumes at the present
+        # tick (catching up those ticks would integrate them without a command).
+        self.apply_command_and_publish(timeout_ns)
+        present = (time.time_ns() - self.t_origin_ns) // self.dt_ns + 1
+        self.plant.k = max(self.plant.k, present)
         while not self.stop.is_set() and not self.finished:
             deadline = self.stamp(self.plant.k) + wall_to_mono
             now = time.monotonic_ns()
@@ -292,18 +315,22 @@ class PlantNode(Node):
             self.publish_state()
             if not self.fresh:
                 self.stale_ticks += 1
-            self.fresh = False
-            u1, u2 = self.latest
-            if self.latest_ns is None or time.monotonic_ns() - self.latest_ns > timeout_ns:
-                if self.latest_ns is not None:
-                    self.problems.report('command_timeout', 'no command for more than '
-                                         f'{timeout_ns / 1e9:.4f} s: zero torque')
-                u1, u2 = 0.0, 0.0
-            truth, energy = self.apply_and_advance(u1, u2)
-            self.pub_truth.publish(truth)
-            self.pub_energy.publish(energy)
+            self.apply_command_and_publish(timeout_ns)
             if time.monotonic_ns() > deadline + self.dt_ns:
                 self.late_ticks += 1
+
+    def apply_command_and_publish(self, timeout_ns):
+        """Realtime: apply the latest command (zero after the timeout) over this tick."""
+        self.fresh = False
+        u1, u2 = self.latest
+        if self.latest_ns is None or time.monotonic_ns() - self.latest_ns > timeout_ns:
+            if self.latest_ns is not None:
+                self.problems.report('command_timeout', 'no command for more than '
+                                     f'{timeout_ns / 1e9:.4f} s: zero torque')
+            u1, u2 = 0.0, 0.0
+        truth, energy = self.apply_and_advance(u1, u2)
+        self.pub_truth.publish(truth)
+        self.pub_energy.publish(energy)
 
     # ------------------------------------------------------------------ diagnostics, end
     def status(self):

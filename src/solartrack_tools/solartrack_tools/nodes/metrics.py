@@ -23,7 +23,7 @@ from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import ControllerState, Energy, TrackingMetrics
 from solartrack_node import diagnostics, qos
 from solartrack_node.params import declare, Param
-from solartrack_node.spin import run
+from solartrack_node.spin import run, settle_memory
 from solartrack_tools.live_metrics import JOINS, LiveMetrics
 from trajectory_msgs.msg import JointTrajectory
 
@@ -46,6 +46,9 @@ PARAMS = [
 
 class MetricsNode(Node):
     """Shell around LiveMetrics: subscriptions, publication schedule, diagnostics."""
+
+    #: A passive consumer: callbacks in batches every 10 ms (solartrack_node.spin).
+    batch_period_s = 0.01
 
     def __init__(self):
         super().__init__('metrics')
@@ -90,6 +93,7 @@ class MetricsNode(Node):
                 [[p.velocities[i] for i in index] for p in msg.points],
                 [[p.accelerations[i] for i in index] for p in msg.points])
             self.live.follower.set_knots(knots)
+            settle_memory()
         except (ValueError, IndexError) as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
                                  diagnostics.ERROR)
