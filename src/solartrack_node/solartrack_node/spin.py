@@ -42,6 +42,16 @@ def settle_memory():
     gc.freeze()
 
 
+def _profiler():
+    """Profile the spin loop into $SOLARTRACK_PROFILE.<node>.prof when set (a debugging aid)."""
+    if not os.environ.get('SOLARTRACK_PROFILE'):
+        return None
+    import cProfile
+    profile = cProfile.Profile()
+    profile.enable()
+    return profile
+
+
 def make_executor(context=None):
     """Return the executor the nodes use (``SOLARTRACK_EXECUTOR``: events or single)."""
     choice = os.environ.get('SOLARTRACK_EXECUTOR', 'events')
@@ -65,7 +75,8 @@ def run(node_factory, args=None, executable=None):
         ``idle_s()``: after the stop, spin on until nothing arrived for ``drain_s`` (at most
         ten times that), so a recorder takes the messages still queued; ``batch_period_s``:
         a passive consumer (metrics, recorder) sleeps that long between batches of callbacks
-        (docs/graph.md: a wake-up costs 100-150 us of CPU here, a queued message 20-30 us).
+        (docs/graph.md: a wake-up costs 100-150 us of CPU here, a queued message 20-30 us);
+        ``nice_increment``: such a node lowers its scheduling priority by that much.
     args : list of str, optional
         Command-line arguments (``--ros-args ...``).
     executable : str, optional
@@ -100,8 +111,13 @@ def run(node_factory, args=None, executable=None):
         executor = make_executor()
         executor.add_node(node)
         settle_memory()
+        if getattr(node, 'nice_increment', 0):
+            # A passive consumer yields the CPU to the loop's nodes; its keep-all queues absorb
+            # the delay (docs/graph.md, "Process layout").
+            os.nice(node.nice_increment)
         batch_s = getattr(node, 'batch_period_s', 0.0)
         never = rclpy.task.Future()
+        profile = _profiler()
         try:
             while not stop.is_set() and not getattr(node, 'finished', False) and rclpy.ok():
                 if batch_s:
@@ -114,6 +130,9 @@ def run(node_factory, args=None, executable=None):
         except Exception:  # a bug: say so loudly, stop, exit non-zero
             node.get_logger().fatal(f'unhandled error, stopping:\n{traceback.format_exc()}')
             status = 1
+        if profile is not None:
+            profile.disable()
+            profile.dump_stats(f'{os.environ["SOLARTRACK_PROFILE"]}.{node.get_name()}.prof')
         drain_s = getattr(node, 'drain_s', 0.0)
         if drain_s and status == 0:
             # Take what is still queued (a recorder): until nothing came for drain_s.

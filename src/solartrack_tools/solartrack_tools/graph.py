@@ -23,6 +23,12 @@ from typing import Optional
 MODES = ('lockstep', 'realtime')
 PLANTS = ('sim',)
 
+#: Lockstep: /clock every this many steps (10 ms of sim time). Each /clock message costs every
+#: sim-time node a callback; at every step they took a quarter of the graph's CPU (a 30 s run:
+#: 0.76 x real time at every step, 0.99 x at every 10th). The nodes' timers (diagnostics,
+#: the sun reference's 10 Hz) need no finer clock, and the data carry exact stamps.
+LOCKSTEP_CLOCK_PERIOD_STEPS = 10
+
 #: Realtime: the window starts this long after the sun reference node, time for the other
 #: nodes to start (their first command comes ~1-2 s after start here) and to hold the start
 #: pose before the window. [s]
@@ -39,6 +45,20 @@ class NodePlan:
     module: str
     parameters: dict
 
+    @property
+    def node_class(self):
+        """Return ``module:Class`` of the node (for a container process)."""
+        return f'{self.module}:{_CLASSES[self.name]}'
+
+
+_CLASSES = {'recorder': 'RecorderNode', 'metrics': 'MetricsNode',
+            'sun_reference': 'SunReferenceNode', 'controller': 'ControllerNode',
+            'plant': 'PlantNode'}
+
+#: Process layouts: every node a process, or the plant and the controller in one container
+#: process (docs/graph.md, "Process layout").
+LAYOUTS = ('processes', 'composed')
+
 
 @dataclasses.dataclass(frozen=True)
 class GraphPlan:
@@ -49,6 +69,15 @@ class GraphPlan:
     duration_s: float
     nodes: tuple
     record: Optional[str]
+    layout: str = 'processes'
+
+    def processes(self):
+        """Return ``[(process name, [NodePlan...])]`` in start order for the layout."""
+        if self.layout == 'processes':
+            return [(plan.name, [plan]) for plan in self.nodes]
+        loop = [self.node('plant'), self.node('controller')]
+        others = [(plan.name, [plan]) for plan in self.nodes if plan not in loop]
+        return others + [('plant+controller', loop)]
 
     def node(self, name):
         """Return the plan of one node by name."""
@@ -65,7 +94,8 @@ class GraphPlan:
         return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
 
 
-def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True):
+def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
+         layout='processes'):
     """
     Plan the graph of a scenario.
 
@@ -83,6 +113,8 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True):
     monitor : bool
         Whether a monitor (``solartrack up`` itself) subscribes to the metrics: it is waited
         for like any consumer.
+    layout : str
+        ``'processes'`` or ``'composed'`` (see :data:`LAYOUTS`).
 
     Returns
     -------
@@ -92,6 +124,8 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True):
     """
     if mode not in MODES:
         raise ValueError(f'mode={mode!r} must be one of {list(MODES)}')
+    if layout not in LAYOUTS:
+        raise ValueError(f'layout={layout!r} must be one of {list(LAYOUTS)}')
     window_s = scenario.n_steps * scenario.dt_s
     duration = window_s if duration_s is None else float(duration_s)
     if not (math.isfinite(duration) and 0.0 < duration <= window_s + 1e-9):
@@ -125,6 +159,7 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True):
                                  'min_subscribers.controller_state': 1 + rec})))
     nodes.append(NodePlan('plant', 'solartrack_sim', 'plant', 'solartrack_sim.nodes.plant',
                           dict(mode=mode, case=scenario.case, sensor=scenario.sensor,
+                               clock_period_steps=LOCKSTEP_CLOCK_PERIOD_STEPS if lockstep else 1,
                                noise_std_rad=scenario.noise_std_rad, seed=scenario.seed,
                                dt_s=scenario.dt_s,
                                warmup_s=scenario.warmup_s if lockstep else 0.0,
@@ -132,4 +167,4 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True):
                                **{'min_subscribers.joint_states': 1 + rec,
                                   'min_subscribers.ground_truth': 1 + rec,
                                   'min_subscribers.energy': 1 + rec})))
-    return GraphPlan(mode, scenario, duration, tuple(nodes), record)
+    return GraphPlan(mode, scenario, duration, tuple(nodes), record, layout)

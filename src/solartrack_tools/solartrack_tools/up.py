@@ -25,7 +25,7 @@ import time
 from solartrack_tools.errors import ArgumentError
 
 #: Order in which the nodes are stopped: the source of data first, the recorder last.
-STOP_ORDER = ('plant', 'controller', 'sun_reference', 'metrics', 'recorder')
+STOP_ORDER = ('plant', 'plant+controller', 'controller', 'sun_reference', 'metrics', 'recorder')
 
 
 def add_arguments(parser):
@@ -46,6 +46,9 @@ def add_arguments(parser):
                              'wall clock (default lockstep)')
     parser.add_argument('--duration', type=float,
                         help='seconds of the window to run (default: the whole window)')
+    parser.add_argument('--layout', default='processes', choices=('processes', 'composed'),
+                        help='a process per node (default), or the plant and the controller '
+                             'in one container process (faster lockstep, docs/graph.md)')
     parser.add_argument('--record', metavar='DIR',
                         help='record every topic of the graph into this bag directory')
     parser.add_argument('--config', metavar='YAML', help='scenario file, as for simulate')
@@ -103,6 +106,7 @@ class _Monitor:
         self.node = Node('solartrack_up')
         self.status = {}
         self.values = {}
+        self.first = self.last = None
         self.metrics = None
         self.settled = None
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.on_diag,
@@ -128,6 +132,15 @@ class _Monitor:
 
     def on_metrics(self, msg):
         self.metrics = msg
+        point = (time.monotonic(), msg.duration_s)
+        self.first = self.first or point
+        self.last = point
+
+    def speed(self):
+        """Return simulated seconds per wall second between the first and last metrics."""
+        if self.first is None or self.last[0] - self.first[0] < 1.0:
+            return None
+        return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
 
     def on_settled(self, msg):
         self.settled = msg
@@ -146,10 +159,12 @@ class _Monitor:
 def _status_line(elapsed, monitor, plan, processes):
     names = {0: 'ok', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
     parts = []
+    process_of = {n.name: p for p, members in plan.processes() for n in members}
     for plan_node in plan.nodes:
         name = plan_node.name
-        if processes[name].poll() is not None:
-            parts.append(f'{name}: exited {processes[name].returncode}')
+        process = processes[process_of[name]]
+        if process.poll() is not None:
+            parts.append(f'{name}: exited {process.returncode}')
             continue
         level, message = monitor.status.get(name, (None, ''))
         parts.append(f'{name}: {names.get(level, "starting")}'
@@ -231,7 +246,7 @@ def run(args):
                                 f'{error.strerror}') from None
     try:
         the_plan = graph.plan(scenario, args.mode, args.duration,
-                              str(record) if record else None)
+                              str(record) if record else None, layout=args.layout)
     except ValueError as error:
         raise ArgumentError('--duration', str(error)) from None
     run_dir = Path(str(record) + '.run') if record else Path(
@@ -258,18 +273,23 @@ def run(args):
     t0 = time.monotonic()
     try:
         monitor = _Monitor()
-        for node in the_plan.nodes:
-            out = open(run_dir / 'logs' / f'{node.name}.log', 'w', encoding='utf-8')
-            processes[node.name] = subprocess.Popen(
-                [sys.executable, '-m', node.module, '--ros-args', '-r',
-                 f'__node:={node.name}', '--params-file', str(params)],
-                stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        for name, members in the_plan.processes():
+            out = open(run_dir / 'logs' / f'{name}.log', 'w', encoding='utf-8')
+            if len(members) == 1:
+                command = [sys.executable, '-m', members[0].module, '--ros-args', '-r',
+                           f'__node:={name}']
+            else:
+                command = [sys.executable, '-m', 'solartrack_node.container',
+                           *(m.node_class for m in members), '--ros-args']
+            processes[name] = subprocess.Popen(
+                command + ['--params-file', str(params)], stdout=out,
+                stderr=subprocess.STDOUT, env=env, start_new_session=True)
             out.close()
         log(f'{args.mode} graph of {scenario.name} ({the_plan.duration_s:g} s from '
             f'{args.start or scenario.start_h}), {len(processes)} nodes, logs in '
             f'{run_dir / "logs"}')
         last_line = 0.0
-        ends_by_itself = ('plant', 'metrics')
+        ends_by_itself = ('plant', 'metrics', 'plant+controller')
         while not stop_requested:
             monitor.spin(0.2)
             usage.sample(processes)
@@ -279,7 +299,7 @@ def run(args):
                 failed = [n for n in dead if processes[n].returncode != 0
                           or n not in ends_by_itself]
                 break
-            if all(n in dead for n in ends_by_itself):
+            if all(n in dead for n in ends_by_itself if n in processes):
                 break
             if not args.quiet and time.monotonic() - last_line > 2.0:
                 last_line = time.monotonic()
@@ -333,7 +353,8 @@ def _summary(scenario, the_plan, monitor, wall, record):
                             >= round(the_plan.duration_s / scenario.dt_s))}
     if m is not None:
         out.update({
-            'samples': int(m.samples), 'sim_s_per_wall_s': m.duration_s / max(wall, 1e-9),
+            'samples': int(m.samples), 'sim_s_per_wall_s': monitor.speed(),
+            'sim_s_per_wall_s_with_start': m.duration_s / max(wall, 1e-9),
             'error_rms_rad': list(m.error_rms_rad), 'error_max_abs_rad': list(
                 m.error_max_abs_rad), 'pointing_error_rms_rad': m.pointing_error_rms_rad,
             'pointing_error_max_rad': m.pointing_error_max_rad,
@@ -344,6 +365,12 @@ def _summary(scenario, the_plan, monitor, wall, record):
                           'error_max_abs_rad': _finite_or_none(s.error_max_abs_rad)
                           if s.samples else None}
     return out
+
+
+def _speed(summary):
+    running = summary.get('sim_s_per_wall_s')
+    text = f'{running:.2f} x real time' if running else 'run too short to time'
+    return f'{text} ({summary["sim_s_per_wall_s_with_start"]:.2f} x with the start-up)'
 
 
 def _finite_or_none(values):
@@ -358,7 +385,7 @@ def _format(summary):
     mx = summary['error_max_abs_rad']
     line = (f'{summary["name"]} ({summary["mode"]}): {summary["samples"]} samples, error rms '
             f'az/el {d(rms[0]):.4f}/{d(rms[1]):.4f} deg, max {d(mx[0]):.4f}/{d(mx[1]):.4f} '
-            f'deg, {summary["sim_s_per_wall_s"]:.2f} x real time')
+            f'deg, {_speed(summary)}')
     settled = summary.get('settled')
     if settled and settled.get('error_max_abs_rad'):
         smx = settled['error_max_abs_rad']

@@ -222,7 +222,9 @@ class ControllerNode(Node):
 
     def on_watchdog(self):
         """Send the safe command when the measurements stopped (realtime)."""
-        if self.sub_meas is None or self.last_measurement_ns is None:
+        if not self.realtime or self.sub_meas is None or self.last_measurement_ns is None:
+            # In lockstep time stands still without measurements, and a command nobody asked
+            # for would be taken as the next step's: exactly one command per measurement.
             return
         now = self.now_ns()
         if now - self.last_measurement_ns > self.loop.stale_after_ns:

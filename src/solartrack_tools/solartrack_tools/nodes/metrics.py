@@ -49,6 +49,7 @@ class MetricsNode(Node):
 
     #: A passive consumer: callbacks in batches every 10 ms (solartrack_node.spin).
     batch_period_s = 0.01
+    nice_increment = 10
 
     def __init__(self):
         super().__init__('metrics')
