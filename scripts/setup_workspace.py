@@ -16,7 +16,10 @@ succeeded:
 6. ament index: ``<venv>/lib/<package>/<exe>`` links to the console scripts, so that the
    ``ros2 run`` lookup (``<prefix>/lib/<package>/<exe>`` under AMENT_PREFIX_PATH) finds them,
    and a ``.pth`` file that sets AMENT_PREFIX_PATH to the venv when it is unset;
-7. check: the messages import in the venv with nothing else set, ``solartrack --version`` runs.
+7. check: the messages import in the venv with nothing else set, ``solartrack --version`` runs;
+8. kernels: ``python -m solartrack_tools.warm`` compiles every numba kernel into numba's
+   on-disk cache (about a minute the first time), so neither a node nor a run compiles at
+   start; redone when a Python source in src/ changed.
 
 A failure stops the set-up with ``setup: FAILED in step '<step>': <reason>`` on stderr and exit
 status 1. Stamps and the CMake build tree live in ``<venv>/.solartrack/``; a file lock there
@@ -415,6 +418,26 @@ class Setup:
             raise SetupError(f'solartrack --version failed: {version.stderr.strip()[-2000:]}')
         self.log(f'{MSGS_PACKAGE}.msg imports; {version.stdout.strip()}')
 
+    def warm_kernels(self):
+        """Compile the numba kernels into their caches when a source changed."""
+        self.step = 'kernels'
+        sources = sorted(
+            os.path.join(root, name) for root, _, names in os.walk(SRC) for name in names
+            if name.endswith('.py'))
+        digest = hash_files(sources, salt=self.interpreter_id())
+        if self.is_current('kernels', digest):
+            self.log('up to date')
+            return
+        if self.check_only:
+            self.log('out of date')
+            return
+        result = subprocess.run([self.venv_python, '-m', 'solartrack_tools.warm'],
+                                capture_output=True, text=True, check=False)
+        if result.returncode != 0:
+            raise SetupError(f'warming the kernels failed: {result.stderr.strip()[-2000:]}')
+        self.log(result.stdout.strip())
+        self.write_stamp('kernels', digest)
+
     def interpreter_id(self):
         """Identify the venv's interpreter, so a different one invalidates the stamps."""
         return os.path.realpath(self.venv_python) + ':' + read_text(
@@ -434,6 +457,7 @@ class Setup:
             self.install_packages(dependencies)
             self.ament_prefix_pth()
             self.check()
+            self.warm_kernels()
 
 
 def replace_link(target, link):

@@ -8,7 +8,8 @@ The nodes stay separate ROS nodes (own names, parameters, topics, diagnostics); 
 process is shared, as in a rclcpp component container. A lockstep exchange between two nodes
 of one process needs no wake-up of another process, which is the layout ``solartrack up
 --layout composed`` measures (docs/graph.md, "Process layout"). The container stops when any
-node is finished, runs every node's ``shutdown()``, and exits like :func:`solartrack_node.spin.run`.
+node is finished, runs every node's ``shutdown()``, and exits as
+:func:`solartrack_node.spin.run` does.
 """
 
 import importlib

@@ -69,23 +69,26 @@ def add_arguments(parser):
 def scenario_from_args(args):
     """Return the one Scenario the arguments describe (simulate's parsing and defaults)."""
     import argparse
+    import dataclasses
 
     from solartrack_tools import simulate
 
     values = {dest: getattr(args, dest, None) for dest in simulate.DEFAULTS}
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise ArgumentError('--duration', f'must be a positive number, got {args.duration}')
-    if values['end'] is None and args.duration is not None:
-        start = values['start'] or (simulate.resolve(argparse.Namespace(
-            config=args.config, **{k: None for k in simulate.DEFAULTS}))['start'])
-        start_h = simulate._hhmm('--start', start)
-        end_h = start_h + args.duration / 3600.0
-        values['end'] = f'{int(end_h):02d}:{(end_h - int(end_h)) * 60.0:.6f}'
+    from_duration = values['end'] is None and args.duration is not None
+    if from_duration:
+        values['end'] = '47:59'     # placeholder, replaced by start + duration below
     namespace = argparse.Namespace(config=args.config, **values)
     scenarios, _ = simulate.scenarios_from_args(namespace)
     if len(scenarios) != 1:
         raise ArgumentError('--controller', 'up runs one controller and one case at a time')
-    return scenarios[0]
+    scenario = scenarios[0]
+    if from_duration:
+        # The window is exactly the run, as `simulate --end` of the same instant.
+        scenario = dataclasses.replace(scenario,
+                                       end_h=scenario.start_h + args.duration / 3600.0)
+    return scenario
 
 
 class _Monitor:
