@@ -6,10 +6,10 @@ Each controller in both of the paper's cases runs the paper's scenario (day 93 a
 nodes, and the metrics the metrics node integrated from the messages must equal, bit for bit,
 those of ``solartrack simulate`` (solartrack_tools.engine) over the same window: 60 s for the
 adaptive ADRC, 20 s for the three baselines (the suite's time budget: a 60 s graph run costs
-about 30 s here; ``benchmarks/bench_graph.py --equivalence`` runs all eight for 60 s). The plant and
-the controller share a container process here (``--layout composed``: three times real time
-instead of 1.8 times); test_graph_bag.py checks the one-process-per-node layout message by
-message.
+about 30 s here; ``benchmarks/bench_graph.py --equivalence`` runs all eight for 60 s). The
+plant and the controller share a container process here (``--layout composed``: three times
+real time instead of 1.8 times); test_graph_bag.py checks the one-process-per-node layout
+message by message.
 """
 
 import math

@@ -8,6 +8,9 @@ counts named problems (a NaN measurement, a bad frame, a missing reference), log
 most once a second, and shows the counts and the last message in diagnostics.
 """
 
+import math
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from solartrack_node import qos
 
@@ -88,11 +91,15 @@ class Problems:
     ----------
     logger : rclpy logger
         The node's logger.
+    throttle_s : float
+        Shortest interval between two log lines of one kind. [s]
 
     """
 
-    def __init__(self, logger):
+    def __init__(self, logger, throttle_s=1.0):
         self.logger = logger
+        self.throttle_s = throttle_s
+        self._logged = {}
         self.counts = {}
         self.last = {}
         self.active = set()
@@ -114,8 +121,16 @@ class Problems:
         self.counts[kind] = self.counts.get(kind, 0) + 1
         self.last[kind] = (level, message)
         self.active.add(kind)
-        log = self.logger.error if level >= ERROR else self.logger.warning
-        log(f'{message} ({kind}, {self.counts[kind]} so far)', throttle_duration_sec=1.0)
+        # Throttled per kind (rclpy's throttle is per call site: one kind would hide another).
+        now = time.monotonic()
+        if now - self._logged.get(kind, -math.inf) >= self.throttle_s:
+            self._logged[kind] = now
+            line = f'{message} ({kind}, {self.counts[kind]} so far)'
+            # One call site per severity: rclpy refuses a severity change at a call site.
+            if level >= ERROR:
+                self.logger.error(line)
+            else:
+                self.logger.warning(line)
 
     def clear(self, kind):
         """Mark a problem kind as no longer present (its count stays)."""

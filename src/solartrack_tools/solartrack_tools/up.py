@@ -203,6 +203,19 @@ class _Usage:
             self.rss_max_mb[name] = max(self.rss_max_mb.get(name, 0.0), rss_kb / 1024.0)
 
 
+def _die_with_parent():
+    """Child setup: get SIGTERM when ``up`` dies, even by SIGKILL (Linux; no-op elsewhere)."""
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+#: A run whose sample time has not advanced for this long is declared stalled. [s]
+STALL_S = 60.0
+
+
 def _stop(process, name, log, timeout_s=10.0):
     if process.poll() is None:
         process.send_signal(signal.SIGINT)
@@ -228,7 +241,8 @@ def run(args):
     Returns
     -------
     int
-        0 when every node ran and stopped cleanly, 1 otherwise.
+        0 when every node ran and stopped cleanly (at the end of the window or on a signal),
+        1 when a node died or failed.
 
     """
     from solartrack_tools import graph
@@ -286,7 +300,8 @@ def run(args):
                            *(m.node_class for m in members), '--ros-args']
             processes[name] = subprocess.Popen(
                 command + ['--params-file', str(params)], stdout=out,
-                stderr=subprocess.STDOUT, env=env, start_new_session=True)
+                stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                preexec_fn=_die_with_parent)
             out.close()
         log(f'{args.mode} graph of {scenario.name} ({the_plan.duration_s:g} s from '
             f'{args.start or scenario.start_h}), {len(processes)} nodes, logs in '
@@ -303,6 +318,10 @@ def run(args):
                           or n not in ends_by_itself]
                 break
             if all(n in dead for n in ends_by_itself if n in processes):
+                break
+            if monitor.last is not None and time.monotonic() - monitor.last[0] > STALL_S:
+                log(f'no progress for {STALL_S:g} s: stopping')
+                failed = ['graph (stalled)']
                 break
             if not args.quiet and time.monotonic() - last_line > 2.0:
                 last_line = time.monotonic()
@@ -331,6 +350,8 @@ def run(args):
             signal.signal(s, h)
     wall = time.monotonic() - t0
     for name in failed:
+        if name not in processes:
+            continue
         tail = (run_dir / 'logs' / f'{name}.log').read_text(encoding='utf-8').splitlines()[-5:]
         log(f'node {name} failed (exit {processes[name].returncode}):\n    '
             + '\n    '.join(tail))
@@ -344,7 +365,7 @@ def run(args):
     print(_format(summary))
     if record:
         print(f'bag in {record}; parameters, logs and summary.json in {run_dir}')
-    return 1 if failed or stop_requested and not summary.get('complete') else 0
+    return 1 if failed else 0
 
 
 def _summary(scenario, the_plan, monitor, wall, record):

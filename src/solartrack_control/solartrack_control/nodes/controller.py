@@ -197,28 +197,31 @@ class ControllerNode(Node):
     def on_measurement(self, data):
         """Run a tick on each measurement (trigger=measurement), or keep it for the timer."""
         start_ns = time.perf_counter_ns()
+        reported = None
         try:
             t_ns, q1, q2, problem = self.reader.read(data)
         except CdrError as error:
-            self.problems.report('malformed_measurement', f'malformed /joint_states: {error}')
-            t_ns, q1, q2, problem = self.now_ns(), float('nan'), float('nan'), 'malformed'
+            reported = 'malformed_measurement'
+            self.problems.report(reported, f'malformed /joint_states: {error}: safe command')
+            t_ns, q1, q2 = self.now_ns(), float('nan'), float('nan')
         else:
             if problem is not None:
-                self.problems.report('bad_joint_names', problem)
+                reported = 'bad_joint_names'
+                self.problems.report(reported, f'{problem}: safe command')
         self.last_measurement_ns = self.now_ns()
         if self.trigger == 'timer':
-            self.latest = (t_ns, q1, q2)
+            self.latest = (t_ns, q1, q2, reported)
             return
-        self.tick(start_ns, t_ns, q1, q2)
+        self.tick(start_ns, t_ns, q1, q2, reported)
 
     def on_timer(self):
         """Run a tick on the latest measurement (trigger=timer)."""
         start_ns = time.perf_counter_ns()
         if self.latest is None:
             return
-        t_ns, q1, q2 = self.latest
+        t_ns, q1, q2, reported = self.latest
         self.latest = None
-        self.tick(start_ns, t_ns, q1, q2)
+        self.tick(start_ns, t_ns, q1, q2, reported)
 
     def on_watchdog(self):
         """Send the safe command when the measurements stopped (realtime)."""
@@ -239,11 +242,13 @@ class ControllerNode(Node):
         """Return the node clock's time (sim time in lockstep). [ns]."""
         return self.get_clock().now().nanoseconds
 
-    def tick(self, start_ns, t_ns, q1, q2):
+    def tick(self, start_ns, t_ns, q1, q2, reported=None):
         """Step the loop on one measurement and publish command and state."""
         now = self.now_ns() if self.realtime else None
         problem = self.loop.step(t_ns, q1, q2, self.dt_s, now)
-        if problem is None:
+        if reported is not None:
+            pass                    # already counted as what it was (malformed, bad names)
+        elif problem is None:
             for kind in ('nan_measurement', 'out_of_range_measurement', 'stale_measurement',
                          'no_reference', 'reference_expired', 'no_measurement',
                          'malformed_measurement', 'bad_joint_names'):

@@ -293,6 +293,17 @@ class PlantNode(Node):
 
     # ------------------------------------------------------------------ realtime
     def realtime_loop(self):
+        """Run the 1 kHz loop; an error in it stops the node with status 1, loudly."""
+        try:
+            self._realtime_loop()
+        except Exception:
+            import traceback
+            self.get_logger().fatal(f'the 1 kHz loop failed, stopping:\n'
+                                    f'{traceback.format_exc()}')
+            self.exit_code = 1
+            self.finished = True
+
+    def _realtime_loop(self):
         """Step on absolute deadlines of the wall clock; catch up after a stall."""
         timeout_ns = int(self.values['command_timeout_s'] * 1e9)
         wall_to_mono = time.monotonic_ns() - time.time_ns()

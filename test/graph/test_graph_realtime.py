@@ -1,0 +1,39 @@
+"""
+A realtime graph at 1 kHz on the wall clock tracks within the paper's band (issue 7, item 3).
+
+60 s of the paper's scenario from 11:00 with the adaptive ADRC, every topic recorded: after
+the first 20 s the tracking error stays within the paper's 0.5 deg band (Section 4.3,
+"absolute bounds around 0.5 degrees"), and at most 20 % of the controller's ticks miss their
+deadline (a command that left later than one period after its measurement; the figures
+measured here are 4-9 %, docs/graph.md). The measured figures are printed.
+"""
+
+import json
+import math
+
+import pytest
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+PAPER_BAND_DEG = 0.5
+MAX_MISSED_FRACTION = 0.20
+
+
+def test_sixty_seconds_realtime_stay_in_the_paper_band(run_up):
+    run = run_up('--controller', 'aadrc', '--case', 'undisturbed', '--mode', 'realtime',
+                 '--start', '11:00', '--duration', '60', '--settle', '20', timeout=300)
+    assert run.returncode == 0, run.explain()
+    s = run.summary
+    settled_max = [math.degrees(v) for v in s['settled']['error_max_abs_rad']]
+    timing = {k.split(': ', 1)[1]: float(v) for k, v in
+              s['nodes']['controller']['diagnostics'].items() if k.startswith('timing: ')}
+    plant = s['nodes']['plant']['diagnostics']
+    missed = timing['deadline_misses'] / timing['ticks']
+    print(json.dumps({'settled_max_deg': settled_max, 'deadline_miss_fraction': missed,
+                      'period_error_p99_s': timing['period_error_p99_s'],
+                      'latency_p99_s': timing['latency_p99_s'],
+                      'plant_ticks_without_new_command': plant.get(
+                          'plant: ticks without a new command')}, indent=1))
+    assert s['samples'] == 60000
+    assert max(settled_max) < PAPER_BAND_DEG, settled_max
+    assert missed <= MAX_MISSED_FRACTION, timing

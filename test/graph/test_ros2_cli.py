@@ -1,0 +1,133 @@
+"""
+What a ROS user types works: ``ros2 run``, ``ros2 launch``, ``ros2 param``, ``ros2 topic hz``.
+
+Issue 7, "What must hold" 6, with ROS 2 Jazzy's own command line (a real install's ``ros2`` on
+PATH, else ../shared/ros2-cli installed over the venv; skipped with the reason when neither
+exists). The daemon that graph verbs start is stopped at the end of each test.
+"""
+
+import os
+import re
+import signal
+import subprocess
+import time
+
+import pytest
+
+pytestmark = pytest.mark.graph
+
+EXECUTABLES = {
+    ('solartrack_bag', 'recorder'): "output:=''",
+    ('solartrack_control', 'controller'): 'algorithm:=mpc',
+    ('solartrack_ephemeris', 'sun_reference'): 'algorithm:=psa',
+    ('solartrack_sim', 'plant'): 'case:=windy',
+    ('solartrack_tools', 'metrics'): 'join:=maybe',
+}
+
+
+@pytest.fixture(scope='module')
+def ros2():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        'solartrack_test_ros2cli', os.path.join(os.path.dirname(__file__), 'ros2cli.py'))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    path, reason = module.find_ros2()
+    if path is None:
+        pytest.skip(reason)
+    return path, module.environment
+
+
+@pytest.fixture
+def cli(ros2, ros_env):
+    path, environment = ros2
+    env = environment(ros_env)
+    started = []
+
+    def run(*args, timeout=60, background=False):
+        if background:
+            # Own session: the node processes ros2 run starts are stopped with it.
+            process = subprocess.Popen([path, *args], env=env, stdout=subprocess.PIPE,
+                                       stderr=subprocess.STDOUT, text=True,
+                                       start_new_session=True)
+            started.append(process)
+            return process
+        return subprocess.run([path, *args], env=env, capture_output=True, text=True,
+                              timeout=timeout)
+    yield run
+    for process in started:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGINT)
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+    subprocess.run([path, 'daemon', 'stop'], env=env, capture_output=True, timeout=60)
+
+
+def test_ros2_pkg_lists_every_node(cli):
+    result = cli('pkg', 'executables')
+    listed = set(tuple(line.split()) for line in result.stdout.splitlines())
+    assert set(EXECUTABLES) <= listed, result.stdout
+
+
+@pytest.mark.parametrize('package,executable', sorted(EXECUTABLES))
+def test_ros2_run_starts_every_node(cli, package, executable):
+    # The node starts through ros2 run, reads its parameters and refuses a bad one.
+    result = cli('run', package, executable, '--ros-args', '-p',
+                 EXECUTABLES[(package, executable)], timeout=120)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert ': error: parameter ' in result.stderr, result.stderr
+
+
+def test_ros2_launch_runs_the_graph_and_records_it(cli, tmp_path):
+    bag = tmp_path / 'launched'
+    result = cli('launch', 'solartrack_bringup', 'sim.launch.py', 'mode:=lockstep',
+                 'duration_s:=3.0', 'record:=true', f'bag:={bag}', timeout=180)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    from solartrack_bag import read_bag
+    data = read_bag(str(bag), topics=['/joint_states', '/solartrack/metrics'])
+    assert len(data['/joint_states'].t_ns) == 3000
+    assert len(data['/solartrack/metrics'].t_ns) >= 3
+    assert 'process has died' not in result.stdout, result.stdout[-3000:]
+
+
+def test_ros2_param_and_topic_hz_on_a_running_graph(cli, repo_root):
+    params = os.path.join(repo_root, 'config', 'graph.yaml')
+    for package, executable in (('solartrack_ephemeris', 'sun_reference'),
+                                ('solartrack_control', 'controller'),
+                                ('solartrack_sim', 'plant')):
+        cli('run', package, executable, '--ros-args', '--params-file', params, '-p',
+            'time_base:=now' if executable == 'sun_reference' else 'use_sim_time:=false',
+            background=True)
+    deadline = time.monotonic() + 60
+    got = None
+    while time.monotonic() < deadline:
+        got = cli('param', 'get', '/controller', 'algorithm')
+        if got.returncode == 0:
+            break
+        time.sleep(1.0)
+    assert 'aadrc' in got.stdout, got.stdout + got.stderr
+    assert 'Double value is: 0.1' in cli('param', 'get', '/controller', 'aadrc.l1').stdout
+    changed = cli('param', 'set', '/controller', 'aadrc.l1', '0.2')
+    assert 'Set parameter successful' in changed.stdout, changed.stdout + changed.stderr
+    assert 'Double value is: 0.2' in cli('param', 'get', '/controller', 'aadrc.l1').stdout
+    refused = cli('param', 'set', '/controller', 'algorithm', 'pid')
+    assert 'read-only' in refused.stdout + refused.stderr
+    bad = cli('param', 'set', '/controller', 'stale_after_s', '-1.0')
+    assert 'failed' in (bad.stdout + bad.stderr).lower()
+    rates = {}
+    for topic in ('/joint_states', '/effort_controller/commands'):
+        hz = cli('topic', 'hz', topic, background=True)
+        time.sleep(8.0)
+        os.killpg(hz.pid, signal.SIGINT)
+        output, _ = hz.communicate(timeout=15)
+        found = re.findall(r'average rate: ([0-9.]+)', output)
+        assert found, output
+        rates[topic] = float(found[-1])
+    print('ros2 topic hz:', rates)
+    # ros2 topic hz is itself a Python subscriber sharing the two cores: it reads about
+    # 900-950 Hz of the 1 kHz topics here; far below would mean the loop is not at 1 kHz.
+    for topic, rate in rates.items():
+        assert 700.0 < rate < 1100.0, (topic, rate)
