@@ -23,11 +23,18 @@ export ROS_PYTHON_CHECK_FIELDS=1
 # share a domain.
 cores=$(nproc 2>/dev/null || echo 1)
 workers=${SOLARTRACK_TEST_WORKERS:-$(( cores < 4 ? cores : 4 ))}
-"$venv/bin/python" -m pytest -n "$workers" "$@"
+# Tests marked `solo` measure wall-clock timing (a realtime 1 kHz graph): they run alone,
+# after the parallel part, so no other test competes for the two cores.
+"$venv/bin/python" -m pytest -n "$workers" -m 'not solo' "$@"
 status=$?
 if [[ $status -eq 5 ]]; then
   # pytest's "no tests were collected": a broken collection, never a pass.
   echo "run_tests: pytest collected no tests (exit status 5); treating it as a failure" >&2
   exit 1
+fi
+"$venv/bin/python" -m pytest -m solo "$@"
+solo=$?
+if [[ $solo -ne 0 && $solo -ne 5 ]]; then
+  exit $solo
 fi
 exit $status

@@ -20,17 +20,15 @@ import subprocess
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 import pytest
+import rclpy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from solartrack_msgs.msg import ControllerState
+from std_msgs.msg import Float64MultiArray
 
 pytestmark = pytest.mark.graph
-
-rclpy = pytest.importorskip('rclpy')
-
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from solartrack_msgs.msg import ControllerState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 LOOP = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                   durability=DurabilityPolicy.VOLATILE)
@@ -101,7 +99,7 @@ class _Peer:
 
 @pytest.fixture
 def controller_graph(ros_env, rclpy_context):
-    """A realtime controller and sun reference, and a test node in the plant's place."""
+    """Start a realtime controller and sun reference, with a test node as the plant."""
     sun = _start('sun_reference', ros_env, 'time_base:=now')
     ctl = _start('controller', ros_env, 'stale_after_s:=0.5')
     peer = _Peer(rclpy_context, 'fake_plant')

@@ -13,7 +13,7 @@ import math
 
 import pytest
 
-pytestmark = [pytest.mark.graph, pytest.mark.slow]
+pytestmark = [pytest.mark.graph, pytest.mark.slow, pytest.mark.solo]
 
 PAPER_BAND_DEG = 0.5
 MAX_MISSED_FRACTION = 0.20

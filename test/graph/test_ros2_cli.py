@@ -68,7 +68,7 @@ def cli(ros2, ros_env):
 
 def test_ros2_pkg_lists_every_node(cli):
     result = cli('pkg', 'executables')
-    listed = set(tuple(line.split()) for line in result.stdout.splitlines())
+    listed = {tuple(line.split()) for line in result.stdout.splitlines()}
     assert set(EXECUTABLES) <= listed, result.stdout
 
 
@@ -93,6 +93,7 @@ def test_ros2_launch_runs_the_graph_and_records_it(cli, tmp_path):
     assert 'process has died' not in result.stdout, result.stdout[-3000:]
 
 
+@pytest.mark.solo
 def test_ros2_param_and_topic_hz_on_a_running_graph(cli, repo_root):
     params = os.path.join(repo_root, 'config', 'graph.yaml')
     for package, executable in (('solartrack_ephemeris', 'sun_reference'),

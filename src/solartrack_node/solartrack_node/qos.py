@@ -19,6 +19,8 @@ QoS profiles of the solartrack graph (docs/graph.md, "QoS").
 - :data:`DIAGNOSTICS`: ``/diagnostics`` as diagnostic_updater publishes it (reliable, depth 10).
 """
 
+import time
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 LOOP = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
@@ -32,3 +34,42 @@ STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                     reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
 DIAGNOSTICS = STATUS
+
+
+def publish_waiting(publisher, data, timeout_s=60.0):
+    """
+    Publish on a keep-all topic, waiting while a slow reader's history is full.
+
+    Fast DDS blocks a keep-all writer whose readers have not taken their samples, and gives
+    up after 100 ms with "cannot publish data" (measured: a niced metrics node under the full
+    test suite's load). In lockstep waiting is right (the run goes at its slowest consumer's
+    pace), so the publication is retried until it succeeds or ``timeout_s`` passed.
+
+    Parameters
+    ----------
+    publisher : rclpy.publisher.Publisher
+        The publisher.
+    data : bytes or message
+        What to publish.
+    timeout_s : float
+        Longest total wait before the error is raised. [s]
+
+    Returns
+    -------
+    int
+        How many attempts failed before it went out.
+
+    """
+    from rclpy._rclpy_pybind11 import RCLError
+
+    deadline = time.monotonic() + timeout_s
+    failures = 0
+    while True:
+        try:
+            publisher.publish(data)
+            return failures
+        except RCLError:
+            failures += 1
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.001)

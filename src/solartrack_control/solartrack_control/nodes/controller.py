@@ -89,6 +89,7 @@ class ControllerNode(Node):
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
                                  self.on_trajectory, qos.LATCHED)
         self.sub_meas = None
+        self.delayed = 0
         self.last_start_ns = None
         self.last_measurement_ns = None
         self.latest = None
@@ -262,8 +263,8 @@ class ControllerNode(Node):
     def publish(self, start_ns, t_ns, q1, q2, now, tick=True):
         """Publish the command, then the state with this tick's timing."""
         out = self.loop.out
-        self.pub_cmd.publish(self.commands.encode(out[layout.OUT_EFFORT],
-                                                  out[layout.OUT_EFFORT + 1]))
+        self.delayed += qos.publish_waiting(self.pub_cmd, self.commands.encode(
+            out[layout.OUT_EFFORT], out[layout.OUT_EFFORT + 1]))
         done_ns = time.perf_counter_ns()
         period = None if self.last_start_ns is None or not tick else (
             start_ns - self.last_start_ns)
@@ -271,7 +272,7 @@ class ControllerNode(Node):
         if tick:
             self.last_start_ns = start_ns
             self.stats.record(period, done_ns - start_ns, latency)
-        self.pub_state.publish(self.states.encode(
+        self.delayed += qos.publish_waiting(self.pub_state, self.states.encode(
             t_ns, q1, q2, self.loop.ref, out, (done_ns - start_ns) / 1e9,
             float('nan') if period is None else (period - self.dt_ns) / 1e9,
             float('nan') if latency is None else latency / 1e9))
@@ -285,7 +286,8 @@ class ControllerNode(Node):
                 "the outputs' subscribers"
         values.update({'algorithm': self.spec.name, 'trigger': self.trigger,
                        'reference': trajectory.STATUS_NAMES[self.loop.ref_status],
-                       'fault': bool(self.loop.out[layout.OUT_FAULT] > 0.5)})
+                       'fault': bool(self.loop.out[layout.OUT_FAULT] > 0.5),
+                       'publications delayed by a full reader': self.delayed})
         return level, message, values
 
     def timing_status(self):

@@ -33,6 +33,7 @@ from solartrack_msgs.msg import Energy
 from solartrack_node import diagnostics, qos
 from solartrack_node.params import declare, Param
 from solartrack_node.spin import run, settle_memory
+from solartrack_node.timing import TickStats
 from solartrack_sim import cases
 from solartrack_sim.errors import SimError
 from solartrack_sim.loop import PlantLoop, validate_command
@@ -121,6 +122,9 @@ class PlantNode(Node):
         self.caught_up = 0
         self.unexpected = 0
         self.thread = None
+        self.delayed = 0
+        self.published_ns = None
+        self.latency = TickStats(self.dt_ns)
         self.first_wait_ns = None
         self.stop = threading.Event()
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -208,6 +212,10 @@ class PlantNode(Node):
                 and self.pub_energy.get_subscription_count() >= v['min_subscribers.energy']
                 and self.sub_cmd.get_publisher_count() >= 1)
 
+    def send(self, publisher, data):
+        """Publish a loop message, waiting while a slow reader is full (qos.publish_waiting)."""
+        self.delayed += qos.publish_waiting(publisher, data)
+
     def stamp(self, k):
         """Return the stamp of tick k. [ns]."""
         return self.t_origin_ns + k * self.dt_ns
@@ -222,8 +230,9 @@ class PlantNode(Node):
         if fault:
             self.problems.report('encoder_fault', f'non-finite encoder reading at tick {k}')
         if self.pub_clock is not None and k % self.values['clock_period_steps'] == 0:
-            self.pub_clock.publish(self.clock.encode(t_ns))
-        self.pub_js.publish(self.js.encode(t_ns, q1, q2, *self.tau_prev))
+            self.send(self.pub_clock, self.clock.encode(t_ns))
+        self.send(self.pub_js, self.js.encode(t_ns, q1, q2, *self.tau_prev))
+        self.published_ns = time.perf_counter_ns()
         self.awaiting = True
 
     def apply_and_advance(self, u1, u2):
@@ -265,6 +274,9 @@ class PlantNode(Node):
     # ------------------------------------------------------------------ lockstep
     def on_command(self, data):
         """Lockstep: the command of tick k completes the step. Realtime: keep it."""
+        if self.published_ns is not None:
+            # Command latency: the last state's publication to this command's arrival.
+            self.latency.record(None, 0, time.perf_counter_ns() - self.published_ns)
         if not self.lockstep:
             u1, u2, problem = self.command(data)
             self.latest = (u1, u2)
@@ -288,8 +300,8 @@ class PlantNode(Node):
         truth, energy = self.apply_and_advance(u1, u2)
         if not self.finished:
             self.publish_state()
-        self.pub_truth.publish(truth)
-        self.pub_energy.publish(energy)
+        self.send(self.pub_truth, truth)
+        self.send(self.pub_energy, energy)
 
     # ------------------------------------------------------------------ realtime
     def realtime_loop(self):
@@ -340,8 +352,8 @@ class PlantNode(Node):
                                      f'{timeout_ns / 1e9:.4f} s: zero torque')
             u1, u2 = 0.0, 0.0
         truth, energy = self.apply_and_advance(u1, u2)
-        self.pub_truth.publish(truth)
-        self.pub_energy.publish(energy)
+        self.send(self.pub_truth, truth)
+        self.send(self.pub_energy, energy)
 
     # ------------------------------------------------------------------ diagnostics, end
     def status(self):
@@ -353,10 +365,16 @@ class PlantNode(Node):
         else:
             values.update({'tick': self.plant.k, 'sim time s': self.plant.k * self.dt_s,
                            'finished': self.finished})
+        lat = self.latency.summary()
+        values.update({'command latency p50 s': lat['latency_p50_s'],
+                       'command latency p99 s': lat['latency_p99_s'],
+                       'command latency max s': lat['latency_max_s'],
+                       'commands later than a period': lat['deadline_misses']})
         values.update({'mode': self.values['mode'], 'case': self.values['case'],
                        'ticks without a new command': self.stale_ticks,
                        'late ticks': self.late_ticks, 'stall resyncs': self.caught_up,
-                       'unexpected commands': self.unexpected})
+                       'unexpected commands': self.unexpected,
+                       'publications delayed by a full reader': self.delayed})
         return level, message, values
 
     def shutdown(self):
