@@ -188,6 +188,31 @@ def test_cli_refuses_bad_arguments_on_one_line(tmp_path, capsys):
     assert status == 2 and 'exists' in err
 
 
+def test_an_output_directory_that_cannot_be_made_is_a_one_line_error(tmp_path, capsys):
+    blocker = tmp_path / 'file.txt'
+    blocker.write_text('not a directory')
+    for command in (['simulate', '--controller', 'pid', '--start', '09:00', '--end', '09:01'],
+                    ['compare', str(tmp_path)]):
+        status, err = _cli(command + ['--out', str(blocker / 'sub')], capsys)
+        assert status == 2 and err.count('\n') == 1, err
+        assert '--out' in err and 'cannot create' in err and 'Traceback' not in err
+
+
+def test_a_run_shorter_than_the_settling_time_has_no_settled_metrics(tmp_path, capsys):
+    from solartrack_tools import cli
+    status = cli.main(['simulate', '--controller', 'pid', '--start', '09:00', '--end', '09:01',
+                       '--settle', '300', '--quiet', '--out', str(tmp_path)])
+    assert status in (0, None)
+    assert 'no settled samples' in capsys.readouterr().out
+
+    def refuse(constant):
+        raise ValueError(f'{constant} is not JSON')
+    summary = json.loads((tmp_path / 'summary.json').read_text(), parse_constant=refuse)
+    settled = summary[0]['settled']
+    assert settled['samples'] == 0
+    assert settled['error_max_abs_rad'] is None and settled['error_rms_rad'] is None
+
+
 def test_config_file_with_overrides_and_per_topic_rates(tmp_path, capsys):
     config = tmp_path / 'scenario.yaml'
     config.write_text('simulate:\n  controller: [pid]\n  case: [undisturbed]\n'

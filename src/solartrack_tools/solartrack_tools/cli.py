@@ -305,3 +305,42 @@ def main(argv=None, subcommands=SUBCOMMANDS):
 
 if __name__ == '__main__':
     sys.exit(main())
+
+
+def output_directory(option, path):
+    """
+    Create an output directory (and its parents) or fail with the one-line argument error.
+
+    Parameters
+    ----------
+    option : str
+        The option that named it (``'--out'``).
+    path : path-like
+        The directory.
+
+    Returns
+    -------
+    pathlib.Path
+        The directory, now existing.
+
+    Raises
+    ------
+    solartrack_tools.errors.ArgumentError
+        If it exists as something else or cannot be created (a file on the way, no
+        permission), naming the path and the reason.
+
+    """
+    from pathlib import Path
+
+    from solartrack_tools.errors import ArgumentError
+
+    directory = Path(path)
+    if directory.exists() and not directory.is_dir():
+        raise ArgumentError(option, f'{directory} exists and is not a directory')
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ArgumentError(option, f'cannot create {directory}: '
+                            f'{error.strerror or error}') from None
+    return directory
+

@@ -18,6 +18,7 @@ something was left out, 2 on bad arguments. See docs/report.md.
 Example: solartrack compare runs/*/ --out report
 """
 
+import os
 from pathlib import Path
 import sys
 import time
@@ -54,6 +55,16 @@ def _check_args(args):
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise _ArgError('--out', f'{out} exists and is not a directory')
+    if not out.exists():
+        # Refuse here, in one line, what the report could not create later.
+        for parent in out.parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise _ArgError('--out', f'cannot create {out}: {parent} is not a '
+                                    'directory')
+                if not os.access(parent, os.W_OK):
+                    raise _ArgError('--out', f'cannot create {out}: {parent} is not writable')
+                break
     if not 50 <= args.dpi <= 600:
         raise _ArgError('--dpi', f'must be in 50-600, got {args.dpi}')
     if not args.title.strip():

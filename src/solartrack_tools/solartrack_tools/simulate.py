@@ -324,12 +324,14 @@ def run_one(scenario, bag_dir, progress=None, decimations=None):
         'control_effort_nm2_s': m.control_effort_nm2_s.tolist(),
         'mechanical_energy_j': m.mechanical_energy_j.tolist(),
         'electrical_energy_j': m.electrical_energy_j.tolist(),
+        # A run shorter than the settling time has no settled samples: null, not 0 or NaN.
         'settled': {
             'from_s': scenario.settle_s,
-            'error_rms_rad': ms.error_rms_rad.tolist(),
-            'error_max_abs_rad': ms.error_max_abs_rad.tolist(),
-            'pointing_error_rms_rad': float(ms.pointing_error_rms_rad),
-            'pointing_error_max_rad': float(ms.pointing_error_max_rad),
+            'samples': int(ms.samples),
+            'error_rms_rad': ms.error_rms_rad.tolist() if ms.samples else None,
+            'error_max_abs_rad': ms.error_max_abs_rad.tolist() if ms.samples else None,
+            'pointing_error_rms_rad': float(ms.pointing_error_rms_rad) if ms.samples else None,
+            'pointing_error_max_rad': float(ms.pointing_error_max_rad) if ms.samples else None,
         },
     }
 
@@ -392,12 +394,13 @@ def _format_summary(summaries):
             continue
         rms = [math.degrees(v) for v in s['error_rms_rad']]
         mx = [math.degrees(v) for v in s['error_max_abs_rad']]
-        smx = [math.degrees(v) for v in s['settled']['error_max_abs_rad']]
+        settled = s['settled']['error_max_abs_rad']
+        smx = (f'{math.degrees(settled[0]):9.4f}/{math.degrees(settled[1]):<9.4f}'
+               if settled is not None else f'{"no settled samples":>19s}')
         effort = sum(s['control_effort_nm2_s'])
         wh = sum(s['electrical_energy_j']) / 3600.0
         lines.append(f'{s["name"]:24s} {rms[0]:9.4f}/{rms[1]:<9.4f} {mx[0]:9.4f}/{mx[1]:<9.4f} '
-                     f'{smx[0]:9.4f}/{smx[1]:<9.4f} {effort:15.5g} {wh:10.4f} '
-                     f'{s["sim_s_per_wall_s"]:9.0f}')
+                     f'{smx} {effort:15.5g} {wh:10.4f} {s["sim_s_per_wall_s"]:9.0f}')
     return '\n'.join(lines)
 
 
@@ -420,6 +423,8 @@ def run(args):
     import multiprocessing
     import shutil
 
+    from solartrack_tools.cli import output_directory
+
     scenarios, decimations = scenarios_from_args(args)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -434,7 +439,7 @@ def run(args):
             if not args.overwrite:
                 raise _ArgError('--out', f'{d} exists and is not empty (use --overwrite)')
             shutil.rmtree(d)
-    out.mkdir(parents=True, exist_ok=True)
+    output_directory('--out', out)
 
     stream = sys.stderr
     progress = None if args.quiet else _Progress([s.name for s in scenarios], stream)
@@ -461,13 +466,25 @@ def run(args):
             summaries = [p.get() for p in pending]
     if progress is not None:
         progress.done()
-    (out / 'summary.json').write_text(json.dumps(summaries, indent=2) + '\n')
+    (out / 'summary.json').write_text(json.dumps(json_safe(summaries), indent=2,
+                                                 allow_nan=False) + '\n')
     print(_format_summary(summaries))
     print(f'bags and summary.json in {out}')
     failed = [s for s in summaries if 'error' in s]
     for s in failed:
         print(f'solartrack simulate: error: {s["name"]}: {s["error"]}', file=sys.stderr)
     return 1 if failed else 0
+
+
+def json_safe(value):
+    """Return a copy with every non-finite float as None (JSON has no NaN or infinity)."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def _drain(queue, progress, timeout):

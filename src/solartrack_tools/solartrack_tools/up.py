@@ -256,11 +256,8 @@ def run(args):
         record = Path(args.record)
         if record.exists() and (not record.is_dir() or any(record.iterdir())):
             raise ArgumentError('--record', f'{record} exists and is not an empty directory')
-        try:
-            record.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as error:
-            raise ArgumentError('--record', f'cannot create {record.parent}: '
-                                f'{error.strerror}') from None
+        from solartrack_tools.cli import output_directory
+        output_directory('--record', record.parent)
     try:
         the_plan = graph.plan(scenario, args.mode, args.duration,
                               str(record) if record else None, layout=args.layout)
@@ -361,7 +358,9 @@ def run(args):
                'rss_max_mb': usage.rss_max_mb.get(name),
                'diagnostics': monitor.values.get(name, {}) if monitor else {}}
         for name in processes}
-    (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
+    from solartrack_tools.simulate import json_safe
+    (run_dir / 'summary.json').write_text(json.dumps(json_safe(summary), indent=2,
+                                                     allow_nan=False) + '\n')
     print(_format(summary))
     if record:
         print(f'bag in {record}; parameters, logs and summary.json in {run_dir}')
