@@ -1,15 +1,17 @@
 # The main job of `make demo` (scripts/demo.sh): the paper's scenario (config/paper.yaml)
-# on two hours across solar noon, logged at 10 Hz.
+# across solar noon, where the azimuth turns fastest and gravity on the elevation axis peaks.
+# The live graph runs the adaptive ADRC in the disturbed case over this window; the offline
+# engine runs the four controllers in both cases over the same window, logged at 10 Hz.
 simulate:
   controller: [aadrc, assc, ladrc, pid]
   case: [undisturbed, disturbed]
-  start: "11:00"
-  end: "13:00"
+  start: "11:59"
+  end: "12:01"
   algorithm: cooper
   night: follow
   sensor: encoder
   seed: 0
   log_rate: 10
   topic_rates: {}
-  settle: 300
+  settle: 60
   warmup: 0

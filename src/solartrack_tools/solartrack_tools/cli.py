@@ -343,4 +343,3 @@ def output_directory(option, path):
         raise ArgumentError(option, f'cannot create {directory}: '
                             f'{error.strerror or error}') from None
     return directory
-

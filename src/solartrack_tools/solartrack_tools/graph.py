@@ -17,6 +17,7 @@ its own, so the first sample reaches every consumer (``min_subscribers.*`` param
 """
 
 import dataclasses
+import json
 import math
 from typing import Optional
 
@@ -94,6 +95,20 @@ class GraphPlan:
         return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
 
 
+def run_metadata(scenario, mode, layout, duration_s):
+    """
+    Return the run metadata of a graph run: simulate's (solartrack_tools.runbag) plus the graph.
+
+    The comparison report reads the controller, the case and the time origin from it, so a
+    bag of the graph is labelled and placed on the time axis as an offline one.
+    """
+    from solartrack_tools import engine, runbag
+
+    metadata = runbag.run_metadata(engine.assemble(scenario))
+    metadata['graph'] = {'mode': mode, 'layout': layout, 'duration_s': duration_s}
+    return metadata
+
+
 def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
          layout='processes'):
     """
@@ -137,7 +152,8 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
     if record:
         nodes.append(NodePlan('recorder', 'solartrack_bag', 'recorder',
                               'solartrack_bag.nodes.recorder',
-                              dict(sim_time, output=str(record))))
+                              dict(sim_time, output=str(record), run_metadata=json.dumps(
+                                  run_metadata(scenario, mode, layout, duration)))))
     nodes.append(NodePlan('metrics', 'solartrack_tools', 'metrics',
                           'solartrack_tools.nodes.metrics', dict(
                               sim_time, dt_s=scenario.dt_s, settle_s=scenario.settle_s,

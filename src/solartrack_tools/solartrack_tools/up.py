@@ -300,9 +300,13 @@ def run(args):
                 stderr=subprocess.STDOUT, env=env, start_new_session=True,
                 preexec_fn=_die_with_parent)
             out.close()
-        log(f'{args.mode} graph of {scenario.name} ({the_plan.duration_s:g} s from '
-            f'{args.start or scenario.start_h}), {len(processes)} nodes, logs in '
-            f'{run_dir / "logs"}')
+        start = f'{int(scenario.start_h):02d}:{(scenario.start_h % 1.0) * 60.0:05.2f}'
+        log(f'{args.mode} graph of {scenario.name} ({the_plan.duration_s:g} s from {start} '
+            f'solar time), {len(processes)} nodes in {len(processes)} processes'
+            if args.layout == 'processes' else
+            f'{args.mode} graph of {scenario.name} ({the_plan.duration_s:g} s from {start} '
+            f'solar time), {len(the_plan.nodes)} nodes in {len(processes)} processes')
+        log(f'logs in {run_dir / "logs"}')
         last_line = 0.0
         ends_by_itself = ('plant', 'metrics', 'plant+controller')
         while not stop_requested:

@@ -16,6 +16,7 @@ work (docs/graph.md, "What is not here yet").
 """
 
 import importlib
+import json
 import time
 
 from rclpy.node import Node
@@ -32,6 +33,9 @@ PARAMS = [
     Param('topics', list(topics.GRAPH_TOPICS), 'Topics to record.', read_only=True),
     Param('compression', 'zstd', 'Chunk compression.', read_only=True,
           choices=('zstd', 'lz4', 'none')),
+    Param('run_metadata', '', "JSON object stored as the bag's run metadata (solartrack.run): "
+          'the scenario and configuration of the run, as solartrack simulate stores them.',
+          read_only=True),
 ]
 
 #: Reader QoS: reliable, keep all (a recorder that falls behind slows a keep-all publisher
@@ -58,7 +62,14 @@ class RecorderNode(Node):
         if not v['output']:
             raise ValueError("parameter output='': name the bag directory to create")
         try:
-            self.writer = BagWriter(v['output'], compression=v['compression'])
+            metadata = json.loads(v['run_metadata']) if v['run_metadata'] else None
+        except ValueError as error:
+            raise ValueError(f'parameter run_metadata: not JSON ({error})') from None
+        if metadata is not None and not isinstance(metadata, dict):
+            raise ValueError('parameter run_metadata: must be a JSON object')
+        try:
+            self.writer = BagWriter(v['output'], compression=v['compression'],
+                                    run_metadata=metadata)
         except (BagError, OSError) as error:
             raise ValueError(f'parameter output={v["output"]!r}: {error}') from None
         self.problems = diagnostics.Problems(self.get_logger())
