@@ -46,10 +46,11 @@ def test_sigterm_mid_run_stops_every_node_and_leaves_a_complete_bag(ros_env, tmp
         env=dict(ros_env, TMPDIR=str(tmp_path)), stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True)
     params = str(bag) + '.run/params.yaml'
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (bag / 'bag_0.mcap').exists():
+    # Well into the run: a few chunks (768 kB each) of the bag written.
+    mcap = bag / 'bag_0.mcap'
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (mcap.exists() and mcap.stat().st_size > 2e6):
         time.sleep(0.2)
-    time.sleep(6.0)                      # well into the run
     assert up.poll() is None, up.communicate()
     assert len(_processes_mentioning(params)) == 5
     up.send_signal(signal.SIGTERM)
@@ -62,7 +63,7 @@ def test_sigterm_mid_run_stops_every_node_and_leaves_a_complete_bag(ros_env, tmp
     data = read_bag(str(bag), topics=LOOP_TOPICS + ('/effort_controller/commands',))
     counts = {t: len(data[t].t_ns) for t in data}
     n = counts['/solartrack/sim/ground_truth']
-    assert n > 1000, counts
+    assert n > 5000, counts
     for topic in LOOP_TOPICS:
         f = data[topic].fields
         stamps = f['header.stamp.sec'].astype(np.int64) * 10**9 + f['header.stamp.nanosec']
@@ -76,13 +77,60 @@ def test_sigterm_mid_run_stops_every_node_and_leaves_a_complete_bag(ros_env, tmp
     assert 'stopping (signal)' in err
 
 
+NODES = {
+    'controller': ('solartrack_control.nodes.controller', []),
+    'plant': ('solartrack_sim.nodes.plant', []),
+    'sun_reference': ('solartrack_ephemeris.nodes.sun_reference', []),
+    'metrics': ('solartrack_tools.nodes.metrics', []),
+    'recorder': ('solartrack_bag.nodes.recorder', ['-p', 'output:={bag}']),
+}
+
+
+@pytest.mark.parametrize('node', sorted(NODES))
 @pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT])
-def test_a_node_stops_cleanly_on_a_signal(ros_env, signum):
-    process = subprocess.Popen([sys.executable, '-m', 'solartrack_control.nodes.controller'],
+def test_every_node_stops_cleanly_on_a_signal(ros_env, tmp_path, node, signum):
+    module, params = NODES[node]
+    params = [p.format(bag=tmp_path / 'bag') for p in params]
+    process = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *params],
                                env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True)
-    time.sleep(4.0)
+    first = process.stdout.readline()     # the node's first log line: it is up and spinning
+    assert '[INFO]' in first, first + process.communicate()[0]
+    time.sleep(1.0)
+    assert process.poll() is None, process.communicate()[0]
     process.send_signal(signum)
     output, _ = process.communicate(timeout=30)
     assert process.returncode == 0, output
-    assert 'Traceback' not in output and 'waiting for the reference' in output
+    assert 'Traceback' not in output, output
+    if node == 'recorder':
+        assert (tmp_path / 'bag' / 'metadata.yaml').is_file()    # the bag was finalised
+
+
+def test_topics_and_node_names_are_remappable(ros_env, rclpy_context):
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'solartrack_ephemeris.nodes.sun_reference', '--ros-args', '-r',
+         '__node:=sun_east', '-r', '/solartrack/sun_reference:=/east/sun', '-p',
+         'publish_rate_hz:=50.0'], env=ros_env, stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True)
+    import rclpy
+    from solartrack_msgs.msg import SunReference
+    node = rclpy.create_node('listener', context=rclpy_context)
+    got = []
+    node.create_subscription(SunReference, '/east/sun', got.append, 10)
+    executor = rclpy.executors.SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    try:
+        deadline = time.monotonic() + 60
+        while not got and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        assert got, 'nothing on the remapped topic'
+        names = []
+        while 'sun_east' not in names and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+            names = [n for n, _ in node.get_node_names_and_namespaces()]
+        assert 'sun_east' in names and 'sun_reference' not in names, names
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+        process.send_signal(signal.SIGINT)
+        process.communicate(timeout=30)

@@ -63,6 +63,10 @@ def add_arguments(parser):
     parser.add_argument('--noise-deg', type=float, help='angle noise std [deg]')
     parser.add_argument('--settle', type=float, help='settled metrics from this time [s]')
     parser.add_argument('--warmup', type=float, help='closed-loop seconds before the window')
+    parser.add_argument('--param', action='append', default=[], metavar='NODE.NAME=VALUE',
+                        help='set one node parameter (repeatable), e.g. '
+                             'controller.aadrc.l1=0.2 or controller.trigger=timer; the value '
+                             'is read as YAML (0.2 a double, 1 an integer)')
     parser.add_argument('--quiet', action='store_true', help='no status lines')
 
 
@@ -203,6 +207,26 @@ class _Usage:
             self.rss_max_mb[name] = max(self.rss_max_mb.get(name, 0.0), rss_kb / 1024.0)
 
 
+def _apply_params(the_plan, items):
+    """Set ``NODE.NAME=VALUE`` overrides in the plan (refused by name when malformed)."""
+    import yaml
+
+    names = {plan.name for plan in the_plan.nodes}
+    for item in items:
+        key, sep, text = item.partition('=')
+        node, dot, name = key.partition('.')
+        if not sep or not dot or not name:
+            raise ArgumentError('--param', f'expected NODE.NAME=VALUE, got {item!r}')
+        if node not in names:
+            raise ArgumentError('--param', f'{item!r}: no node {node!r} in this graph (nodes: '
+                                f'{", ".join(sorted(names))})')
+        try:
+            value = yaml.safe_load(text) if text else ''
+        except yaml.YAMLError:
+            raise ArgumentError('--param', f'{item!r}: the value is not YAML') from None
+        the_plan.node(node).parameters[name] = value
+
+
 def _die_with_parent():
     """Child setup: get SIGTERM when ``up`` dies, even by SIGKILL (Linux; no-op elsewhere)."""
     try:
@@ -263,6 +287,7 @@ def run(args):
                               str(record) if record else None, layout=args.layout)
     except ValueError as error:
         raise ArgumentError('--duration', str(error)) from None
+    _apply_params(the_plan, args.param)
     run_dir = Path(str(record) + '.run') if record else Path(
         os.environ.get('TMPDIR', '/tmp')) / f'solartrack-up-{os.getpid()}'
     (run_dir / 'logs').mkdir(parents=True, exist_ok=True)

@@ -81,6 +81,9 @@ class MetricsNode(Node):
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diag = diagnostics.Diagnostics(self)
         self.diag.add('metrics', self.status)
+        self.get_logger().info(f'metrics every {v["publish_period_s"]:g} s of sample time, '
+                               f'join {v["join"]}, settled from {v["settle_s"]:g} s; waiting '
+                               'for the reference trajectory')
 
     def on_trajectory(self, msg):
         """Take the reference the controller follows (the window's start is its stamp)."""
