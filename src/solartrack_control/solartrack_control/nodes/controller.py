@@ -301,7 +301,7 @@ class ControllerNode(Node):
     def shutdown(self):
         """Let the last command and state reach their subscribers."""
         for publisher in (self.pub_cmd, self.pub_state):
-            publisher.wait_for_all_acked(_duration(0.3))
+            publisher.wait_for_all_acked(_duration(10.0))
 
 
 def _ordered(msg):

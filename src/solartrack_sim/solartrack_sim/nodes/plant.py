@@ -384,7 +384,7 @@ class PlantNode(Node):
             self.thread.join(timeout=1.0)
         from rclpy.duration import Duration
         for publisher in (self.pub_js, self.pub_truth, self.pub_energy):
-            publisher.wait_for_all_acked(Duration(nanoseconds=300_000_000))
+            publisher.wait_for_all_acked(Duration(seconds=10))
         if self.finished and self.plant is not None:
             self.get_logger().info(f'finished after {self.plant.k} ticks')
 

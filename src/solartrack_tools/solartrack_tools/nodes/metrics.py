@@ -211,7 +211,7 @@ class MetricsNode(Node):
         if not self.finished and last is not None and last != self.last_published:
             self.publish(last)
         for publisher in (self.pub, self.pub_settled):
-            publisher.wait_for_all_acked(Duration(nanoseconds=300_000_000))
+            publisher.wait_for_all_acked(Duration(seconds=10))
 
 
 def main(args=None):
