@@ -1,7 +1,8 @@
 """
 A realtime graph at 1 kHz on the wall clock tracks within the paper's band (issue 7, item 3).
 
-60 s of the paper's scenario from 11:00 with the adaptive ADRC, every topic recorded: after
+60 s of the paper's scenario from 11:00 with the adaptive ADRC (no recorder: on two cores it
+takes a third of a core, docs/graph.md "Measured"): after
 the first 20 s the tracking error stays within the paper's 0.5 deg band (Section 4.3,
 "absolute bounds around 0.5 degrees"), and at most 20 % of the controller's ticks miss their
 deadline (a command that left later than one period after its measurement; the figures
@@ -20,8 +21,11 @@ MAX_MISSED_FRACTION = 0.20
 
 
 def test_sixty_seconds_realtime_stay_in_the_paper_band(run_up):
+    import os
+    print(f'load average before the run: {os.getloadavg()}')
     run = run_up('--controller', 'aadrc', '--case', 'undisturbed', '--mode', 'realtime',
-                 '--start', '11:00', '--duration', '60', '--settle', '20', timeout=300)
+                 '--start', '11:00', '--duration', '60', '--settle', '20', timeout=300,
+                 record=False)
     assert run.returncode == 0, run.explain()
     s = run.summary
     settled_max = [math.degrees(v) for v in s['settled']['error_max_abs_rad']]
