@@ -11,6 +11,7 @@ measured here are 4-9 %, docs/graph.md). The measured figures are printed.
 
 import json
 import math
+import time
 
 import pytest
 
@@ -20,9 +21,28 @@ PAPER_BAND_DEG = 0.5
 MAX_MISSED_FRACTION = 0.20
 
 
+def _cpu_idle_fraction(seconds=1.0):
+    def sample():
+        with open('/proc/stat', encoding='ascii') as f:
+            values = [int(v) for v in f.readline().split()[1:]]
+        return values[3] + values[4], sum(values)     # idle + iowait, total
+    idle0, total0 = sample()
+    time.sleep(seconds)
+    idle1, total1 = sample()
+    return (idle1 - idle0) / max(1, total1 - total0)
+
+
+def _wait_for_idle_cpu(minimum=0.85, timeout_s=60.0):
+    """Let the processes of earlier tests finish: the run measures wall-clock timing."""
+    deadline = time.monotonic() + timeout_s
+    idle = _cpu_idle_fraction()
+    while idle < minimum and time.monotonic() < deadline:
+        idle = _cpu_idle_fraction()
+    return idle
+
+
 def test_sixty_seconds_realtime_stay_in_the_paper_band(run_up):
-    import os
-    print(f'load average before the run: {os.getloadavg()}')
+    print(f'CPU idle before the run: {_wait_for_idle_cpu():.0%}')
     run = run_up('--controller', 'aadrc', '--case', 'undisturbed', '--mode', 'realtime',
                  '--start', '11:00', '--duration', '60', '--settle', '20', timeout=300,
                  record=False)
