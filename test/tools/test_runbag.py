@@ -254,7 +254,8 @@ def test_shipped_config_files_are_valid_scenarios():
 
     from solartrack_tools import simulate
 
-    for name, window in (('paper.yaml', (8.0, 20.0)), ('demo.yaml', (11.0 + 59 / 60, 12.0 + 1 / 60))):
+    windows = (('paper.yaml', (8.0, 20.0)), ('demo.yaml', (11.0 + 59 / 60, 12.0 + 1 / 60)))
+    for name, window in windows:
         parser = argparse.ArgumentParser()
         simulate.add_arguments(parser)
         args = parser.parse_args(['--config', str(REPO / 'config' / name), '--out', 'x'])

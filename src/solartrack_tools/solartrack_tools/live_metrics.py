@@ -21,9 +21,14 @@ Two joins:
   make a sample; x-hat is the latest estimate at or before it (the controller runs on its own
   timing), NaN before the first.
 
-Samples before the trajectory's start (a warm-up) are not integrated, as in the engine. A part
-that never completes (a message lost in realtime) is dropped after ``max_pending`` newer
-samples and counted.
+Samples before the trajectory's start (a warm-up) are not integrated, as in the engine.
+
+Each topic has one publisher and DDS delivers a topic in order, so a stream whose newest stamp
+has passed a sample will never deliver that sample: the sample is incomplete for good (a
+message lost in realtime, or on a best-effort link) and is dropped and counted. A sample that
+is only late (one topic's messages queued behind the others', as when this node is busy) waits,
+however late: in lockstep nothing is lost, so nothing is dropped. ``max_pending`` bounds the
+memory of the waiting samples (a topic that stops altogether); it drops the oldest beyond it.
 """
 
 import math
@@ -48,7 +53,8 @@ class LiveMetrics:
     join : str
         ``'stamp'`` or ``'latest'``.
     max_pending : int
-        Incomplete samples kept before the oldest is dropped.
+        Waiting messages kept per topic before the oldest sample is dropped (600000: ten
+        minutes at 1 kHz, about 150 MB).
 
     Attributes
     ----------
@@ -59,7 +65,7 @@ class LiveMetrics:
 
     """
 
-    def __init__(self, dt_s=1e-3, settle_s=300.0, join='stamp', max_pending=5000):
+    def __init__(self, dt_s=1e-3, settle_s=300.0, join='stamp', max_pending=600_000):
         if join not in JOINS:
             raise ValueError(f'join={join!r} must be one of {list(JOINS)}')
         if not (math.isfinite(dt_s) and dt_s > 0.0):
@@ -80,6 +86,9 @@ class LiveMetrics:
         self.last_t_ns = None
         self.samples = 0
         self.dropped = 0
+        self.out_of_order = 0
+        self._newest = [None, None, None]
+        self._dropped_stamps = {}
         self.before_start = 0
         self.no_reference = 0
         self._x = np.zeros(4)
@@ -94,12 +103,23 @@ class LiveMetrics:
 
     def add_truth(self, t_ns, x):
         """Add a true state (or measured angles with NaN rates). Return integrated stamps."""
-        self.truth[t_ns] = x
-        return self._drain()
+        return self._put(0, self.truth, t_ns, x)
 
     def add_energy(self, t_ns, terms):
         """Add the energy terms u^2 (2), u qdot (2), P (2) of a sample."""
-        self.energy[t_ns] = terms
+        return self._put(1, self.energy, t_ns, terms)
+
+    def _put(self, index, stream, t_ns, value):
+        newest = self._newest[index]
+        if newest is not None and t_ns <= newest:
+            # A repeated or out-of-order stamp: its sample has been integrated or dropped.
+            self.out_of_order += 1
+            return []
+        self._newest[index] = t_ns
+        if t_ns in self._dropped_stamps:
+            # The late part of a sample already dropped (another topic lost its part).
+            return []
+        stream[t_ns] = value
         return self._drain()
 
     def add_estimate(self, t_ns, x_hat):
@@ -108,43 +128,53 @@ class LiveMetrics:
             if self._latest_estimate[0] is None or t_ns >= self._latest_estimate[0]:
                 self._latest_estimate = (t_ns, x_hat)
             return []
-        self.estimate[t_ns] = x_hat
-        return self._drain()
+        return self._put(2, self.estimate, t_ns, x_hat)
 
-    def _ready(self):
-        if not self.truth or not self.energy:
-            return None
-        t = min(self.truth)
-        if t not in self.energy:
-            return None
-        if self.join == 'stamp' and t not in self.estimate:
-            return None
-        return t
+    def _streams(self):
+        if self.join == 'stamp':
+            return (self.truth, self.energy, self.estimate)
+        return (self.truth, self.energy)
 
     def _drain(self):
         done = []
-        while True:
-            t = self._ready()
-            if t is None:
-                break
-            x = self.truth.pop(t)
-            terms = self.energy.pop(t)
-            if self.join == 'stamp':
-                x_hat = self.estimate.pop(t)
-            else:
-                x_hat = self._latest_estimate[1]
-            if self._integrate(t, x, x_hat, terms):
-                done.append(t)
-        self._drop_stale()
+        streams = self._streams()
+        newest = self._newest
+        while all(streams):
+            # Each stream's dict is in arrival order, which is stamp order (one publisher per
+            # topic, in-order delivery; an out-of-order stamp is refused in _put).
+            heads = [next(iter(s)) for s in streams]
+            t = min(heads)
+            if all(h == t for h in heads):
+                x = self.truth.pop(t)
+                terms = self.energy.pop(t)
+                x_hat = (self.estimate.pop(t) if self.join == 'stamp'
+                         else self._latest_estimate[1])
+                if self._integrate(t, x, x_hat, terms):
+                    done.append(t)
+                continue
+            # Some stream's oldest message is newer than t: that stream has passed t.
+            self._drop(t)
+        # A stream that has passed the oldest waiting sample of another: lost for good.
+        for s in streams:
+            while s:
+                t = next(iter(s))
+                if not any(n is not None and n > t and t not in other
+                           for other, n in zip(streams, newest)):
+                    break
+                self._drop(t)
+        for s in streams:
+            while len(s) > self.max_pending:
+                self._drop(next(iter(s)))
         return done
 
-    def _drop_stale(self):
-        for parts in (self.truth, self.energy, self.estimate):
-            while len(parts) > self.max_pending:
-                oldest = min(parts)
-                for other in (self.truth, self.energy, self.estimate):
-                    other.pop(oldest, None)
-                self.dropped += 1
+    def _drop(self, t_ns):
+        for other in (self.truth, self.energy, self.estimate):
+            other.pop(t_ns, None)
+        self.dropped += 1
+        dropped = self._dropped_stamps
+        dropped[t_ns] = None
+        if len(dropped) > 10_000:
+            del dropped[next(iter(dropped))]
 
     def _integrate(self, t_ns, x, x_hat, terms):
         t0 = self.t0_ns

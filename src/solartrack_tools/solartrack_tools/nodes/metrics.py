@@ -199,8 +199,9 @@ class MetricsNode(Node):
         live = self.live
         values.update({'join': live.join, 'samples': live.samples,
                        'dropped incomplete': live.dropped, 'before the window': live.before_start,
-                       'without reference': live.no_reference, 'published': self.published})
-        if live.dropped:
+                       'without reference': live.no_reference,
+                       'out of order': live.out_of_order, 'published': self.published})
+        if live.dropped or live.out_of_order:
             level = max(level, diagnostics.WARN)
         return level, message, values
 
