@@ -216,6 +216,18 @@ class BagWriter:
     fsync : bool
         Also ``os.fsync`` after each call that wrote a chunk out (survives power loss, not only
         a killed process).
+    max_file_size_bytes : int
+        Split: once the current file holds this many bytes, the next message starts a new file
+        ``<name>_<i>.mcap`` (as ``ros2 bag record --max-bag-size``; the file ends with the
+        chunk that crossed the size, so it exceeds the limit by at most one chunk). 0: never.
+        [bytes]
+    max_file_duration_ns : int
+        Split: a message whose log time is this far from the current file's first message
+        starts a new file (``--max-bag-duration``). 0: never. [ns]
+
+    Each split file is a complete MCAP file (summary, footer) with every schema and channel
+    of the bag so far and the run metadata; ``metadata.yaml`` is rewritten at every split, so
+    a killed recorder leaves the finished files described.
 
     Examples
     --------
@@ -227,7 +239,7 @@ class BagWriter:
 
     def __init__(self, path_dir, *, compression='zstd', compression_level=ZSTD_LEVEL,
                  chunk_size_bytes=DEFAULT_CHUNK_SIZE, run_metadata=None, registry=None,
-                 ros_distro=None, fsync=False):
+                 ros_distro=None, fsync=False, max_file_size_bytes=0, max_file_duration_ns=0):
         if compression in ('', None):
             compression = 'none'
         if compression not in COMPRESSIONS:
@@ -239,6 +251,15 @@ class BagWriter:
         if not isinstance(chunk_size_bytes, int) or chunk_size_bytes < 1:
             raise BagValueError(
                 f'chunk_size_bytes must be a positive int, got {chunk_size_bytes!r}')
+        for name, value in (('max_file_size_bytes', max_file_size_bytes),
+                            ('max_file_duration_ns', max_file_duration_ns)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise BagValueError(f'{name} must be an int >= 0 (0: no split), got {value!r}')
+        self._max_size = max_file_size_bytes
+        self._max_duration = max_file_duration_ns
+        self._split = bool(max_file_size_bytes or max_file_duration_ns)
+        self._compression = compression
+        self._chunk_size = chunk_size_bytes
         self._run_metadata = encode_run_metadata(run_metadata)
         self._registry = default_registry() if registry is None else registry
         self._ros_distro = ros_distro or os.environ.get('ROS_DISTRO') or 'jazzy'
@@ -248,24 +269,89 @@ class BagWriter:
         if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise BagExistsError(f'{self.path}: exists and is not an empty directory')
         self.path.mkdir(parents=True, exist_ok=True)
-        self.mcap_name = f'{self.path.name}_0.mcap'
-        self.mcap_path = self.path / self.mcap_name
-        self._sink = _Sink(self.mcap_path)
         self._closed = False
         self._schemas = {}
+        self._schema_data = {}
         self._topics = {}
         self._message_count = 0
         self._start = None
         self._end = None
+        #: Finished files (FileInfo), and the current one's name, first/last time and count.
+        self._files = []
+        self._file_start = None
+        self._file_end = None
+        self._file_count = 0
+        self._open_file(0)
+
+    def _open_file(self, index):
+        self.mcap_name = f'{self.path.name}_{index}.mcap'
+        self.mcap_path = self.path / self.mcap_name
+        self._sink = _Sink(self.mcap_path)
         # The library's defaults are what rosbag2 writes (libmcap's): chunk CRCs, message,
         # chunk and metadata indexes, repeated schemas and channels, statistics, summary
         # offsets and CRC; no data-section CRC (its DataEnd CRC is 0, "not computed").
-        self._mcap = Writer(self._sink, chunk_size=chunk_size_bytes,
-                            compression=_COMPRESSION_TYPES[compression])
+        self._mcap = Writer(self._sink, chunk_size=self._chunk_size,
+                            compression=_COMPRESSION_TYPES[self._compression])
         self._mcap.start(profile='ros2', library=f'solartrack_bag {__version__}; '
                          f'{LIBRARY_IDENTIFIER}')
         if self._run_metadata:
             self._mcap.add_metadata(RUN_METADATA_NAME, self._run_metadata)
+        self._file_start = self._file_end = None
+        self._file_count = 0
+        # A new file of a split bag declares every schema and channel again (ids of its own).
+        self._schemas = {}
+        for topic in self._topics.values():
+            topic.channel_id = self._register(topic.name, topic.msgtype,
+                                              self._schema_data[topic.msgtype],
+                                              topic.qos, topic.type_hash)
+
+    def _register(self, name, msgtype, data, profiles, type_hash):
+        schema_id = self._schemas.get(msgtype)
+        if schema_id is None:
+            schema_id = self._mcap.register_schema(msgtype, 'ros2msg', data)
+            self._schemas[msgtype] = schema_id
+            self._write_top_level(Schema(id=schema_id, name=msgtype, encoding='ros2msg',
+                                         data=data))
+        metadata = {'offered_qos_profiles': dump_qos_profiles(profiles),
+                    'topic_type_hash': type_hash}
+        channel_id = self._mcap.register_channel(name, 'cdr', schema_id, metadata)
+        self._write_top_level(Channel(id=channel_id, topic=name, message_encoding='cdr',
+                                      metadata=metadata, schema_id=schema_id))
+        return channel_id
+
+    def _finish_file(self):
+        """Finish the current file (last chunk, rosbag2 record, summary) and note it."""
+        self._files.append(self._current_file_info())
+        metadata = self._bag_metadata()
+        self._mcap.flush()
+        self._mcap.add_metadata(
+            ROSBAG2_METADATA_NAME, {'serialized_metadata': dump_metadata(metadata, False)})
+        self._mcap.finish()
+        if self._fsync:
+            self._sink.sync()
+        self._sink.close()
+        return metadata
+
+    def _current_file_info(self):
+        start = NO_MESSAGES_START_NS if self._file_start is None else self._file_start
+        duration = 0 if self._file_start is None else self._file_end - self._file_start
+        return FileInfo(self.mcap_name, start, duration, self._file_count)
+
+    def _maybe_split(self, log_time):
+        """Start the next file if the current one is full (size or duration)."""
+        if not self._file_count:
+            return
+        if (self._max_size and self._sink.tell() >= self._max_size) or (
+                self._max_duration and log_time - self._file_start >= self._max_duration):
+            self._finish_file()
+            self._write_metadata_yaml(self._bag_metadata())
+            self._open_file(len(self._files))
+
+    def _add(self, entry, log_time, data, publish_time, sequence=0):
+        """Add one message on the split path: check the split, count per file."""
+        self._maybe_split(log_time)
+        self._mcap.add_message(entry.channel_id, log_time, data, publish_time, sequence)
+        self._count(entry, 1, log_time, log_time)
 
     # ------------------------------------------------------------------------------ public
 
@@ -340,26 +426,19 @@ class BagWriter:
             # A private registry: a given definition must not replace the shared one.
             registry = MsgRegistry(self._registry.search_paths)
             registry.add_schema(msgtype, definition)
-        schema_id = self._schemas.get(msgtype)
-        if schema_id is None:
+        data = self._schema_data.get(msgtype)
+        if data is None:
             if definition is None:
                 definition = registry.full_text(msgtype)
             data = definition.encode('utf-8')
-            schema_id = self._mcap.register_schema(msgtype, 'ros2msg', data)
-            self._schemas[msgtype] = schema_id
-            self._write_top_level(Schema(id=schema_id, name=msgtype, encoding='ros2msg',
-                                         data=data))
         if type_hash is None:
             type_hash = rihs01(registry, msgtype)
-        metadata = {'offered_qos_profiles': dump_qos_profiles(profiles),
-                    'topic_type_hash': type_hash}
-        channel_id = self._mcap.register_channel(name, 'cdr', schema_id, metadata)
-        self._write_top_level(Channel(id=channel_id, topic=name, message_encoding='cdr',
-                                      metadata=metadata, schema_id=schema_id))
+        channel_id = self._register(name, msgtype, data, profiles, type_hash)
+        self._schema_data[msgtype] = data
         self._topics[name] = _Topic(name, msgtype, channel_id, profiles, type_hash)
         return channel_id
 
-    def write(self, topic, t_ns, cdr_bytes, *, publish_t_ns=None):
+    def write(self, topic, t_ns, cdr_bytes, *, publish_t_ns=None, sequence=0):
         """
         Write one message.
 
@@ -373,6 +452,9 @@ class BagWriter:
             The CDR message, encapsulation header included (as rclpy serializes it).
         publish_t_ns : int, optional
             Publish time. Default: `t_ns`. [ns]
+        sequence : int
+            The MCAP message sequence number (uint32; the recorder stores the publication
+            sequence number there). Default 0, as rosbag2 writes.
 
         """
         self._check_open()
@@ -383,8 +465,11 @@ class BagWriter:
         log_time = self._check_time(t_ns, 't_ns')
         publish_time = log_time if publish_t_ns is None else self._check_time(
             publish_t_ns, 'publish_t_ns')
-        self._mcap.add_message(entry.channel_id, log_time, data, publish_time)
-        self._count(entry, 1, log_time, log_time)
+        if self._split:
+            self._add(entry, log_time, data, publish_time, sequence)
+        else:
+            self._mcap.add_message(entry.channel_id, log_time, data, publish_time, sequence)
+            self._count(entry, 1, log_time, log_time)
         self._sync_if_asked()
 
     def write_many(self, topic, t_ns, payloads, *, publish_t_ns=None):
@@ -406,6 +491,12 @@ class BagWriter:
         """
         self._check_open()
         block = self._block(topic, t_ns, payloads, publish_t_ns)
+        if self._split:
+            for log_time, data, publish_time in zip(block.log.tolist(), block.payloads,
+                                                    block.publish.tolist()):
+                self._add(block.topic, log_time, data, publish_time)
+            self._sync_if_asked()
+            return
         channel_id = block.topic.channel_id
         add = self._mcap.add_message
         written = 0
@@ -448,6 +539,13 @@ class BagWriter:
                                    for block in blocks])[order]
         publish = np.concatenate([block.publish for block in blocks])[order]
         payloads = [data for block in blocks for data in block.payloads]
+        if self._split:
+            entries = [block.topic for block in blocks for _ in block.payloads]
+            for index, log_time, publish_time in zip(order.tolist(), log.tolist(),
+                                                     publish.tolist()):
+                self._add(entries[index], log_time, payloads[index], publish_time)
+            self._sync_if_asked()
+            return
         add = self._mcap.add_message
         written = 0
         try:
@@ -475,15 +573,32 @@ class BagWriter:
             return
         self._closed = True
         try:
-            metadata = self._bag_metadata()
-            self._mcap.flush()
-            self._mcap.add_metadata(
-                ROSBAG2_METADATA_NAME, {'serialized_metadata': dump_metadata(metadata, False)})
-            self._mcap.finish()
-            if self._fsync:
-                self._sink.sync()
+            self._finish_file()
         finally:
             self._sink.close()
+        self._write_metadata_yaml(self._bag_metadata(final=True))
+
+    def abandon(self):
+        """
+        Stop without finishing: close the file as it is (after a failed write, e.g. a full disk).
+
+        Every complete chunk already in the file stays readable; ``recover_bag`` makes the
+        file a complete bag. Safe to call after :meth:`close`.
+        """
+        if self._closed:
+            return
+        self._closed = True
+        self._sink.close()
+
+    @property
+    def file_names(self):
+        """Return the names of the bag's files so far (split bags have several)."""
+        names = [f.path for f in self._files]
+        if not self._closed:
+            names.append(self.mcap_name)
+        return names
+
+    def _write_metadata_yaml(self, metadata):
         temporary = self.path / (METADATA_FILENAME + '.tmp')
         temporary.write_text(dump_metadata(metadata, True), encoding='utf-8')
         os.replace(temporary, self.path / METADATA_FILENAME)
@@ -529,6 +644,9 @@ class BagWriter:
         self._message_count += count
         self._start = first if self._start is None else min(self._start, first)
         self._end = last if self._end is None else max(self._end, last)
+        self._file_count += count
+        self._file_start = first if self._file_start is None else min(self._file_start, first)
+        self._file_end = last if self._file_end is None else max(self._file_end, last)
 
     def _count_written(self, channels, log):
         # What reached the mcap writer, also when a block was interrupted midway, so that
@@ -552,14 +670,19 @@ class BagWriter:
             payloads = list(payloads)  # row views: the library copies each into its chunk
         return _Block(entry, payloads, log, publish)
 
-    def _bag_metadata(self):
+    def _bag_metadata(self, final=False):
+        # The files finished so far; the current one too while it is being written (at a split
+        # it is already in _files; at close, _finish_file put it there).
+        files = list(self._files)
+        if not final and (not files or files[-1].path != self.mcap_name):
+            files.append(self._current_file_info())
         start = NO_MESSAGES_START_NS if self._start is None else self._start
         duration = 0 if self._start is None else self._end - self._start
         topics = tuple(
             TopicInfo(topic.name, topic.msgtype, topic.qos, topic.type_hash, topic.count)
             for topic in self._topics.values())
         return BagMetadata(
-            topics=topics, relative_file_paths=(self.mcap_name,),
-            files=(FileInfo(self.mcap_name, start, duration, self._message_count),),
+            topics=topics, relative_file_paths=tuple(f.path for f in files),
+            files=tuple(files),
             starting_time_ns=start, duration_ns=duration, message_count=self._message_count,
             custom_data=dict(self._run_metadata) or None, ros_distro=self._ros_distro)

@@ -76,7 +76,9 @@ def run(node_factory, args=None, executable=None):
         ten times that), so a recorder takes the messages still queued; ``batch_period_s``:
         a passive consumer (metrics, recorder) sleeps that long between batches of callbacks
         (docs/graph.md: a wake-up costs 100-150 us of CPU here, a queued message 20-30 us);
-        ``nice_increment``: such a node lowers its scheduling priority by that much.
+        ``nice_increment``: such a node lowers its scheduling priority by that much;
+        ``poll()``: called after every spin of the loop (the recorder takes its messages
+        there).
     args : list of str, optional
         Command-line arguments (``--ros-args ...``).
     executable : str, optional
@@ -116,6 +118,7 @@ def run(node_factory, args=None, executable=None):
             # the delay (docs/graph.md, "Process layout").
             os.nice(node.nice_increment)
         batch_s = getattr(node, 'batch_period_s', 0.0)
+        poll = getattr(node, 'poll', None) or (lambda: None)
         never = rclpy.task.Future()
         profile = _profiler()
         try:
@@ -127,6 +130,7 @@ def run(node_factory, args=None, executable=None):
                     executor.spin_until_future_complete(never, timeout_sec=0.001)
                 else:
                     executor.spin_once(timeout_sec=0.05)
+                poll()
         except Exception:  # a bug: say so loudly, stop, exit non-zero
             node.get_logger().fatal(f'unhandled error, stopping:\n{traceback.format_exc()}')
             status = 1
@@ -139,6 +143,7 @@ def run(node_factory, args=None, executable=None):
             deadline = time.monotonic() + 10.0 * drain_s
             while time.monotonic() < deadline and node.idle_s() < drain_s and rclpy.ok():
                 executor.spin_once(timeout_sec=0.01)
+                poll()
         try:
             if hasattr(node, 'shutdown'):
                 node.shutdown()
