@@ -16,8 +16,8 @@ QoS a subscription requests given the profiles the publishers offer, following
   messages on the wire anyway), keep last ``depth`` with best effort.
 """
 
-import re
 from dataclasses import dataclass
+import re
 from typing import Optional, Tuple
 
 from solartrack_bag.qos import QosProfile

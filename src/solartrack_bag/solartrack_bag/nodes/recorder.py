@@ -279,7 +279,7 @@ class RecorderNode(Node):
         self.held.clear()
 
     def fail(self, error):
-        """A write failed (disk full, file-size limit): stop with one line, keep the data."""
+        """Stop after a failed write (disk full, file-size limit): one line; keep the data."""
         self.failed = error
         self.finished = True
         self.exit_code = 1
@@ -361,4 +361,3 @@ def main(args=None):
 
 if __name__ == '__main__':
     main()
-
