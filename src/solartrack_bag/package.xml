@@ -4,7 +4,7 @@
   <name>solartrack_bag</name>
   <version>0.1.0</version>
   <description>
-    rosbag2-compatible MCAP bags without rosbag2: writer, reader and CDR codec; the recorder node.
+    rosbag2-compatible MCAP bags without rosbag2: writer, reader and CDR codec; the recorder and player nodes.
   </description>
   <maintainer email="solartrack-maintainers@example.org">solartrack maintainers</maintainer>
   <license>Apache-2.0</license>
@@ -22,6 +22,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>solartrack_msgs</exec_depend>
   <exec_depend>solartrack_node</exec_depend>
 

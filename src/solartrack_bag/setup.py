@@ -1,7 +1,7 @@
 """
 Install solartrack_bag, an ament_python package of the solartrack workspace.
 
-It holds rosbag2-compatible MCAP bags and the recorder node.
+It holds rosbag2-compatible MCAP bags, the recorder and the player nodes.
 """
 
 from setuptools import find_packages, setup
@@ -22,11 +22,12 @@ setup(
     maintainer_email='solartrack-maintainers@example.org',
     description=(
         'rosbag2-compatible MCAP bags without rosbag2: writer, reader and CDR codec; the '
-        'recorder node.'
+        'recorder and player nodes.'
     ),
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={'console_scripts': [
         'recorder = solartrack_bag.nodes.recorder:main',
+        'player = solartrack_bag.nodes.player:main',
     ]},
 )

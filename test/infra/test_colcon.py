@@ -21,7 +21,7 @@ ALL_PACKAGES = PYTHON_PACKAGES + ('solartrack_msgs',)
 IGNORED = shutil.ignore_patterns('__pycache__', '*.egg-info', '*.pyc', 'build', 'install', 'log')
 # Every package's executables, as its setup.py lists them (explicit entry points).
 EXECUTABLES = {
-    'solartrack_bag': ['recorder'],
+    'solartrack_bag': ['player', 'recorder'],
     'solartrack_control': ['controller'],
     'solartrack_ephemeris': ['sun_reference'],
     'solartrack_sim': ['plant'],

@@ -22,7 +22,7 @@ NODE_DEPENDENCIES = {'rclpy', 'std_msgs', 'sensor_msgs', 'diagnostic_msgs', 'ros
                      'solartrack_msgs', 'solartrack_node'}
 # The packages with node shells, and each one's executables (explicit entry points).
 EXECUTABLES = {
-    'solartrack_bag': {'recorder'},
+    'solartrack_bag': {'player', 'recorder'},
     'solartrack_control': {'controller'},
     'solartrack_ephemeris': {'sun_reference'},
     'solartrack_sim': {'plant'},

@@ -39,7 +39,15 @@ from solartrack_bag.errors import (
 from solartrack_bag.metadata import BagMetadata, parse_metadata, TopicInfo
 from solartrack_bag.msgdef import default_registry, default_search_paths, MsgRegistry
 from solartrack_bag.qos import QOS_DEFAULT, QOS_LATCHED, QOS_SENSOR_DATA, QosProfile
-from solartrack_bag.reader import bag_info, BagInfo, read_bag, read_run_metadata, TopicData
+from solartrack_bag.reader import (
+    bag_info,
+    BagInfo,
+    find_bags,
+    is_bag,
+    read_bag,
+    read_run_metadata,
+    TopicData,
+)
 from solartrack_bag.recover import recover_bag
 from solartrack_bag.typehash import rihs01
 from solartrack_bag.version import __version__
@@ -54,5 +62,6 @@ __all__ = [
     'default_registry', 'default_search_paths', 'encode_batch', 'encode_controller_state',
     'encode_diagnostic_array', 'encode_energy', 'encode_float64_multi_array',
     'encode_joint_state', 'encode_message', 'encode_sun_reference', 'encode_tracking_metrics',
+    'find_bags', 'is_bag',
     'parse_metadata', 'read_bag', 'read_run_metadata', 'recover_bag', 'rihs01', 'stamp_fields',
 ]

@@ -18,6 +18,7 @@ numpy operation per field.
 
 from dataclasses import dataclass, field
 import json
+import os
 from pathlib import Path
 import warnings
 
@@ -559,3 +560,60 @@ def read_run_metadata(path):
 
     """
     return bag_info(path).run_metadata
+
+
+def is_bag(path):
+    """Return whether `path` is a bag: a ``.mcap`` file, or a directory with its own files."""
+    path = Path(path)
+    if path.is_file():
+        return path.suffix == '.mcap' or path.name.endswith('.mcap.zstd') \
+            or path.suffix == '.db3'
+    if not path.is_dir():
+        return False
+    return (path / METADATA_FILENAME).is_file() or any(path.glob('*.mcap')) \
+        or any(path.glob('*.mcap.zstd'))
+
+
+def find_bags(path):
+    """
+    Return the bags a path names: itself if it is a bag, else every bag under it.
+
+    A folder of runs (the ``--out`` of ``solartrack simulate``, ``solartrack up --record``'s
+    parent, a sweep) gives each bag directory below it, sorted by path; the search does not
+    descend into a bag.
+
+    Parameters
+    ----------
+    path : path-like
+        A bag directory, an ``.mcap`` file, or a folder holding bags.
+
+    Returns
+    -------
+    list of pathlib.Path
+
+    Raises
+    ------
+    BagNotFoundError
+        If the path does not exist.
+    BagFormatError
+        If it is neither a bag nor a folder with a bag under it.
+
+    """
+    path = Path(path)
+    if not path.exists():
+        raise BagNotFoundError(f'{path}: no such bag (file or directory)')
+    if is_bag(path):
+        return [path]
+    found = []
+    if path.is_dir():
+        for root, dirs, _ in os.walk(path):
+            dirs.sort()
+            for name in list(dirs):
+                candidate = Path(root) / name
+                if is_bag(candidate):
+                    found.append(candidate)
+                    dirs.remove(name)      # a bag's own files are not other bags
+    if not found:
+        raise BagFormatError(f'{path}: not a bag, and no bag under it (no {METADATA_FILENAME} '
+                             'or .mcap file)')
+    return sorted(found)

@@ -156,3 +156,41 @@ def run(node_factory, args=None, executable=None):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def run_with_parameters(node_factory, node_name, parameters, executable=None, ros_args=()):
+    """
+    Run a node in this process with parameters given as Python values (the CLI commands).
+
+    The values go through a temporary ``--params-file`` (YAML), so strings with any
+    characters, lists and floats keep their types, exactly as ``ros2 run ... --ros-args
+    --params-file`` would give them.
+
+    Parameters
+    ----------
+    node_factory : callable
+        As for :func:`run`.
+    node_name : str
+        The node's name (``-r __node:=``).
+    parameters : mapping
+        Parameter name -> value (float, int, bool, str or a list of one of them).
+    executable : str, optional
+        Name for error messages.
+    ros_args : sequence of str
+        More ``--ros-args`` arguments (remappings, ``use_sim_time`` ...).
+
+    Returns
+    -------
+    int
+        The exit status of :func:`run`.
+
+    """
+    import tempfile
+
+    import yaml
+    with tempfile.TemporaryDirectory(prefix='solartrack-') as tmp:
+        path = os.path.join(tmp, 'params.yaml')
+        with open(path, 'w', encoding='utf-8') as handle:
+            yaml.safe_dump({'/**': {'ros__parameters': dict(parameters)}}, handle)
+        return run(node_factory, ['--ros-args', '-r', f'__node:={node_name}',
+                                  '--params-file', path, *ros_args], executable=executable)

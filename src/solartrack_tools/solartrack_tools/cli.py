@@ -35,6 +35,9 @@ SUBCOMMANDS = (
     ('simulate', 'solartrack_tools.simulate'),
     ('compare', 'solartrack_tools.compare'),
     ('up', 'solartrack_tools.up'),
+    ('record', 'solartrack_tools.record'),
+    ('play', 'solartrack_tools.play'),
+    ('bag', 'solartrack_tools.bag'),
 )
 
 PROG = 'solartrack'

@@ -1,0 +1,158 @@
+"""
+Record and replay (issue 8): the recorder and the player as a ROS user uses them.
+
+A lockstep graph run recorded by ``solartrack up --record`` (bag A) is played by
+``solartrack play`` into a fresh ``solartrack record`` (bag B): B must hold the same messages
+as A (payload bytes, order per topic) with the same offered QoS. Both bags are read by
+independent readers: rosbags' AnyReader and the mcap library with CRC checks.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from mcap.reader import make_reader
+import pytest
+from solartrack_bag.play import Playback
+from solartrack_bag.qos import parse_qos_profiles
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+SOLARTRACK = os.path.join(os.path.dirname(sys.executable), 'solartrack')
+#: The player publishes its own /diagnostics; the bag's are replayed beside them, so that
+#: topic is left out of the comparison (as it would be with ros2 bag play).
+COMPARED_EXCLUDE = {'/diagnostics'}
+
+
+def _messages(bag):
+    """Return topic -> [payload bytes] in log-time order, read by the mcap library (CRCs)."""
+    out = {}
+    for name in sorted(os.listdir(bag)):
+        if not name.endswith('.mcap'):
+            continue
+        with open(os.path.join(bag, name), 'rb') as handle:
+            reader = make_reader(handle, validate_crcs=True)
+            assert reader.get_summary() is not None
+            for _, channel, message in reader.iter_messages(log_time_order=True):
+                out.setdefault(channel.topic, []).append(bytes(message.data))
+    return out
+
+
+def _channels(bag):
+    out = {}
+    for name in sorted(os.listdir(bag)):
+        if name.endswith('.mcap'):
+            with open(os.path.join(bag, name), 'rb') as handle:
+                summary = make_reader(handle, validate_crcs=True).get_summary()
+            for channel in summary.channels.values():
+                out[channel.topic] = (
+                    summary.schemas[channel.schema_id].name,
+                    parse_qos_profiles(channel.metadata['offered_qos_profiles']),
+                    channel.metadata['topic_type_hash'])
+    return out
+
+
+def _start_recorder(ros_env, tmp_path, *args, name='recorder'):
+    log = open(tmp_path / f'{name}.log', 'w')
+    process = subprocess.Popen([SOLARTRACK, 'record', *args], env=ros_env, stdout=log,
+                               stderr=subprocess.STDOUT, cwd=tmp_path)
+    return process, tmp_path / f'{name}.log'
+
+
+def _stop(process, timeout=30):
+    process.send_signal(signal.SIGINT)
+    return process.wait(timeout=timeout)
+
+
+def _wait_for_line(path, text, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if text in path.read_text():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp_path):
+    first = run_up('--controller', 'aadrc', '--case', 'disturbed', '--mode', 'lockstep',
+                   '--start', '12:00', '--duration', '3', name='a')
+    assert first.returncode == 0, first.explain()
+    bag_a = first.bag
+    topics = sorted(set(Playback(bag_a).topics) - COMPARED_EXCLUDE)
+    recorder, log = _start_recorder(ros_env, tmp_path, *topics, '-o', str(tmp_path / 'b'))
+    assert _wait_for_line(log, 'recording'), log.read_text()
+    play = subprocess.run([SOLARTRACK, 'play', bag_a, '--topics', *topics,
+                           '--wait-for-subscribers', '1', '--rate', '2'],
+                          env=ros_env, capture_output=True, text=True, timeout=120)
+    assert play.returncode == 0, play.stdout + play.stderr
+    assert _stop(recorder) == 0, log.read_text()
+    a, b = _messages(bag_a), _messages(str(tmp_path / 'b'))
+    assert sorted(b) == topics
+    for topic in topics:
+        assert b[topic] == a[topic], (topic, len(a[topic]), len(b[topic]))
+    assert len(b['/joint_states']) == 3000
+    channels_a, channels_b = _channels(bag_a), _channels(str(tmp_path / 'b'))
+    for topic in topics:
+        type_a, qos_a, hash_a = channels_a[topic]
+        type_b, qos_b, hash_b = channels_b[topic]
+        assert (type_b, hash_b) == (type_a, hash_a), topic
+        assert [(q.reliability, q.durability) for q in qos_b] == [
+            (q.reliability, q.durability) for q in qos_a], topic
+    # rosbags reads B and deserializes every message.
+    from rosbags.highlevel import AnyReader
+    from pathlib import Path
+    with AnyReader([Path(tmp_path / 'b')]) as reader:
+        count = 0
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            count += 1
+    assert count == sum(len(v) for v in b.values())
+
+
+def test_recorder_picks_up_a_topic_that_appears_later_and_splits(ros_env, tmp_path):
+    """-a records a publisher started after it; -d splits the bag into files by duration."""
+    recorder, log = _start_recorder(ros_env, tmp_path, '-a', '-x', '^/(rosout|parameter_events)$',
+                                    '-o', str(tmp_path / 'late'), '-d', '1')
+    assert _wait_for_line(log, 'recording'), log.read_text()
+    time.sleep(1.0)
+    talker = subprocess.run([sys.executable, '-c', TALKER, '/late/topic', '3000', '1000'],
+                            env=ros_env, capture_output=True, text=True, timeout=60)
+    assert talker.returncode == 0, talker.stderr
+    assert _stop(recorder) == 0, log.read_text()
+    messages = _messages(str(tmp_path / 'late'))
+    assert len(messages['/late/topic']) == 3000
+    assert [int(bytes(m[8:]).split(b'\0')[0]) for m in messages['/late/topic']] == list(
+        range(3000))
+    files = sorted(p for p in os.listdir(tmp_path / 'late') if p.endswith('.mcap'))
+    assert len(files) >= 3, files
+
+
+#: A publisher of N std_msgs/String "0".."N-1" at R Hz that waits for a subscriber first and
+#: for its acknowledgements at the end.
+TALKER = r'''
+import sys, time
+import rclpy
+from rclpy.duration import Duration
+from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
+from std_msgs.msg import String
+topic, n, hz = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+rclpy.init()
+node = rclpy.create_node('talker')
+pub = node.create_publisher(String, topic, QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1,
+                            reliability=ReliabilityPolicy.RELIABLE))
+deadline = time.monotonic() + 20
+while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+    time.sleep(0.01)
+assert pub.get_subscription_count() >= 1, 'no subscriber'
+t0 = time.monotonic()
+for i in range(n):
+    delay = t0 + i / hz - time.monotonic()
+    if delay > 0:
+        time.sleep(delay)
+    pub.publish(String(data=str(i)))
+assert pub.wait_for_all_acked(Duration(seconds=10))
+node.destroy_node()
+rclpy.shutdown()
+'''
