@@ -101,8 +101,9 @@ def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp
         assert [(q.reliability, q.durability) for q in qos_b] == [
             (q.reliability, q.durability) for q in qos_a], topic
     # rosbags reads B and deserializes every message.
-    from rosbags.highlevel import AnyReader
     from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
     with AnyReader([Path(tmp_path / 'b')]) as reader:
         count = 0
         for connection, _, raw in reader.messages():
@@ -131,7 +132,7 @@ def test_recorder_picks_up_a_topic_that_appears_later_and_splits(ros_env, tmp_pa
 
 #: A publisher of N std_msgs/String "0".."N-1" at R Hz that waits for a subscriber first and
 #: for its acknowledgements at the end.
-TALKER = r'''
+TALKER = r"""
 import sys, time
 import rclpy
 from rclpy.duration import Duration
@@ -155,4 +156,4 @@ for i in range(n):
 assert pub.wait_for_all_acked(Duration(seconds=10))
 node.destroy_node()
 rclpy.shutdown()
-'''
+"""

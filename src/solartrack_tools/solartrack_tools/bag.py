@@ -11,6 +11,7 @@ Examples:
   solartrack bag info runs/live
   solartrack bag info runs/day            (a folder of bags)
   solartrack bag recover runs/killed -o runs/killed_recovered
+
 """
 
 import sys

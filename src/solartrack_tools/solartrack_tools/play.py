@@ -15,6 +15,7 @@ Examples:
   solartrack play runs/live
   solartrack play runs/live --rate 10 --topics /joint_states /solartrack/reference_trajectory
   solartrack play runs/live --clock --remap /joint_states:=/replayed/joint_states --loop
+
 """
 
 from solartrack_tools.errors import ArgumentError

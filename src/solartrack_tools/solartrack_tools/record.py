@@ -13,6 +13,7 @@ Examples:
   solartrack record -a -o runs/live
   solartrack record /joint_states /effort_controller/commands -o runs/loop --max-bag-duration 60
   solartrack record -e '^/solartrack/' -x metrics -o runs/solartrack
+
 """
 
 import datetime
