@@ -24,6 +24,7 @@ SOLARTRACK = os.path.join(os.path.dirname(sys.executable), 'solartrack')
 #: The player publishes its own /diagnostics; the bag's are replayed beside them, so that
 #: topic is left out of the comparison (as it would be with ros2 bag play).
 COMPARED_EXCLUDE = {'/diagnostics'}
+TALKER = os.path.join(os.path.dirname(__file__), 'talker.py')
 
 
 def _messages(bag):
@@ -118,42 +119,39 @@ def test_recorder_picks_up_a_topic_that_appears_later_and_splits(ros_env, tmp_pa
                                     '-o', str(tmp_path / 'late'), '-d', '1')
     assert _wait_for_line(log, 'recording'), log.read_text()
     time.sleep(1.0)
-    talker = subprocess.run([sys.executable, '-c', TALKER, '/late/topic', '3000', '1000'],
+    talker = subprocess.run([sys.executable, TALKER, '/late/topic', '3000', '1000'],
                             env=ros_env, capture_output=True, text=True, timeout=60)
     assert talker.returncode == 0, talker.stderr
     assert _stop(recorder) == 0, log.read_text()
     messages = _messages(str(tmp_path / 'late'))
     assert len(messages['/late/topic']) == 3000
-    assert [int(bytes(m[8:]).split(b'\0')[0]) for m in messages['/late/topic']] == list(
-        range(3000))
+    numbers = [int(bytes(m[8:]).split(b'\0')[0].split(b' ')[0]) for m in messages['/late/topic']]
+    assert numbers == list(range(3000))
     files = sorted(p for p in os.listdir(tmp_path / 'late') if p.endswith('.mcap'))
     assert len(files) >= 3, files
 
 
-#: A publisher of N std_msgs/String "0".."N-1" at R Hz that waits for a subscriber first and
-#: for its acknowledgements at the end.
-TALKER = r"""
-import sys, time
-import rclpy
-from rclpy.duration import Duration
-from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
-from std_msgs.msg import String
-topic, n, hz = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
-rclpy.init()
-node = rclpy.create_node('talker')
-pub = node.create_publisher(String, topic, QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1,
-                            reliability=ReliabilityPolicy.RELIABLE))
-deadline = time.monotonic() + 20
-while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
-    time.sleep(0.01)
-assert pub.get_subscription_count() >= 1, 'no subscriber'
-t0 = time.monotonic()
-for i in range(n):
-    delay = t0 + i / hz - time.monotonic()
-    if delay > 0:
-        time.sleep(delay)
-    pub.publish(String(data=str(i)))
-assert pub.wait_for_all_acked(Duration(seconds=10))
-node.destroy_node()
-rclpy.shutdown()
-"""
+LOOP_TOPICS = ('/joint_states', '/effort_controller/commands', '/solartrack/controller_state',
+               '/solartrack/sim/ground_truth', '/solartrack/energy')
+
+
+def test_a_realtime_run_is_recorded_without_losing_a_message(run_up):
+    """Every 1 kHz topic of a 10 s realtime run: publication sequence numbers 1..N, no gap."""
+    run = run_up('--controller', 'aadrc', '--case', 'undisturbed', '--mode', 'realtime',
+                 '--start', '12:00', '--duration', '10', name='rt')
+    assert run.returncode == 0, run.explain()
+    sequences = {}
+    for name in sorted(os.listdir(run.bag)):
+        if name.endswith('.mcap'):
+            with open(os.path.join(run.bag, name), 'rb') as handle:
+                reader = make_reader(handle, validate_crcs=True)
+                for _, channel, message in reader.iter_messages(topics=list(LOOP_TOPICS),
+                                                                log_time_order=False):
+                    sequences.setdefault(channel.topic, []).append(message.sequence)
+    for topic in LOOP_TOPICS:
+        seq = sequences[topic]
+        assert seq == list(range(1, len(seq) + 1)), (topic, len(seq))
+        assert len(seq) >= 9000, (topic, len(seq))
+    # The recorder's own count of lost messages (sequence gaps) is zero too.
+    diagnostics = run.summary['nodes']['recorder']['diagnostics']
+    assert not any(key.startswith('lost ') for key in diagnostics), diagnostics
