@@ -40,6 +40,7 @@ class PlayTopic:
     msgtype: str
     offered: Tuple[QosProfile, ...]
     type_hash: Optional[str]
+    definition: Optional[str] = None    # the recorded ros2msg schema text
 
 
 @dataclass(frozen=True)
@@ -175,9 +176,12 @@ class Playback:
         msgtype = schema.name if schema is not None else ''
         if not msgtype:
             raise BagFormatError(f'{self.path}: topic {channel.topic} has no schema (type)')
+        definition = None
+        if schema.encoding == 'ros2msg' and schema.data:
+            definition = bytes(schema.data).decode('utf-8', errors='replace')
         self.topics[channel.topic] = PlayTopic(
             channel.topic, msgtype, _profiles(channel) or (QOS_DEFAULT,),
-            channel.metadata.get('topic_type_hash') or None)
+            channel.metadata.get('topic_type_hash') or None, definition)
 
     def _times(self, first, last):
         if first is None:

@@ -38,6 +38,7 @@ SUBCOMMANDS = (
     ('record', 'solartrack_tools.record'),
     ('play', 'solartrack_tools.play'),
     ('bag', 'solartrack_tools.bag'),
+    ('replay', 'solartrack_tools.replay'),
 )
 
 PROG = 'solartrack'

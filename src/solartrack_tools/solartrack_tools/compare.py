@@ -15,7 +15,11 @@ is not a bag, or a run without a topic a figure needs, gives a one-line error na
 the rest of the report is still written. Exit status: 0 when everything was drawn, 1 when
 something was left out, 2 on bad arguments. See docs/report.md.
 
-Example: solartrack compare runs/*/ --out report
+A folder of runs (the --out of solartrack simulate, the parent of solartrack up --record bags, a
+sweep) stands for every bag under it. The runs table says which kind each bag is: offline
+engine, live graph (lockstep or realtime), replay, or a recording without run metadata.
+
+Example: solartrack compare runs/day runs/live --out report
 """
 
 import os
@@ -39,7 +43,8 @@ def add_arguments(parser):
 
     """
     parser.add_argument('bags', nargs='+', metavar='BAG',
-                        help='bag directories or .mcap files, one per run')
+                        help='bag directories or .mcap files, one per run, or folders of '
+                             'bags (every bag under them)')
     parser.add_argument('--out', required=True, metavar='DIR',
                         help='report directory (created; files of an earlier report in it are '
                              'replaced)')
@@ -80,6 +85,19 @@ def _check_args(args):
     return out
 
 
+def expand_bags(paths):
+    """Return the bags the paths name: a bag itself, or every bag under a folder of runs."""
+    from solartrack_bag import find_bags
+    from solartrack_bag.errors import BagError
+    out = []
+    for path in paths:
+        try:
+            out.extend(str(bag) for bag in find_bags(path))
+        except BagError:
+            out.append(path)        # the report says, in one line, why it is not a bag
+    return out
+
+
 def run(args):
     """
     Run ``solartrack compare``.
@@ -95,6 +113,7 @@ def run(args):
         0 when every figure and table entry was drawn, 1 when something was left out.
 
     """
+    args.bags = expand_bags(args.bags)
     out = _check_args(args)
     t0 = time.perf_counter()
     from solartrack_tools.cli import package_version

@@ -76,12 +76,13 @@ def run_rows(report):
         read = ', '.join(f'{topic} ({len(data)})' for topic, data in run.topics.items())
         state = 'truncated: read up to its last complete chunk' if run.truncated else 'complete'
         rows.append([run.display, run.case, run.controller or '(no run metadata)',
-                     str(run.path), _time_axis(run), _error_source(run), read or 'none', state])
+                     str(run.path), run.source, _time_axis(run), _error_source(run),
+                     read or 'none', state])
     return rows
 
 
-RUN_HEADERS = ('run', 'case', 'controller', 'bag', 'time axis', 'tracking error',
-               'topics read (messages)', 'bag state')
+RUN_HEADERS = ('run', 'case', 'controller', 'bag', 'kind of bag', 'time axis',
+               'tracking error', 'topics read (messages)', 'bag state')
 
 
 def _summary(report, elapsed_s, version):

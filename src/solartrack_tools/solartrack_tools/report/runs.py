@@ -111,6 +111,22 @@ class Run:
         return f'{name} ({self.suffix})' if self.suffix else name
 
     @property
+    def source(self):
+        """Return the kind of bag, from its run metadata (shown in the report's runs table)."""
+        m = self.metadata
+        replay = m.get('replay')
+        if isinstance(replay, dict):
+            return (f'replay: {replay.get("controller")} open loop on the recorded measurements '
+                    '(figures and metrics of the recording; the new commands are on '
+                    '/solartrack/replay/effort_controller/commands)')
+        graph = m.get('graph')
+        if isinstance(graph, dict):
+            return f'live graph ({graph.get("mode", "?")} mode, solartrack up)'
+        if isinstance(m.get('scenario'), dict):
+            return 'offline engine (solartrack simulate)'
+        return 'recording without run metadata (e.g. ros2 bag record)'
+
+    @property
     def solar_time(self):
         """Tell whether the time axis is the paper's local solar time."""
         return self.start_h is not None
