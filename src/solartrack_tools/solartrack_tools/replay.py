@@ -20,12 +20,13 @@ its configuration class (values as JSON: 0.2, [1.0, 2.0]).
 Examples:
   solartrack replay runs/live --out runs/live-replay
   solartrack replay runs/day/aadrc-disturbed --controller aadrc --param l1=0.2 --out runs/l1
+
 """
 
 import dataclasses
 import json
-import sys
 from pathlib import Path
+import sys
 
 import numpy as np
 from solartrack_tools.errors import ArgumentError
@@ -87,8 +88,9 @@ def _controller_config(name, recorded_name, recorded_config, overrides):
         fields = {f.name for f in dataclasses.fields(config) if f.init}
         for key in overrides:
             if key not in fields:
+                known = ', '.join(sorted(fields))
                 raise ArgumentError('--param', f'{key!r} is not a field of '
-                                    f'{type(config).__name__} (fields: {", ".join(sorted(fields))})')
+                                    f'{type(config).__name__} (fields: {known})')
         config = _replace(config, overrides, '--param')
     return config
 
@@ -152,7 +154,7 @@ def _knots(bag, metadata):
     assembly = E.assemble(E.Scenario(**{k: v for k, v in scenario.items() if k in fields}))
     t0 = metadata.get('reference_t0_ns')
     return (trajectory.table_knots(assembly.table, int(t0) if t0 is not None else None),
-            'the run metadata\'s scenario (rebuilt)')
+            "the run metadata's scenario (rebuilt)")
 
 
 def replay(bag, controller=None, params=None):
@@ -275,4 +277,3 @@ def run(args):
           f'{max_diff:.6g} N m')
     print(f'bag in {out} ({REPLAY_COMMANDS} beside /effort_controller/commands)')
     return 0
-
