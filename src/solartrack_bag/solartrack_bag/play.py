@@ -19,6 +19,7 @@ chunk whose CRC does not match is never played.
 from dataclasses import dataclass
 import heapq
 from pathlib import Path
+import struct
 from typing import Optional, Tuple
 import warnings
 
@@ -102,7 +103,7 @@ def _scan_truncated(path, warn=True):
             for record in reader.records:
                 if isinstance(record, (Schema, Channel, Message)):
                     yield record
-        except (McapError, EOFError, ValueError, OSError) as error:
+        except (McapError, EOFError, ValueError, OSError, struct.error) as error:
             if warn:
                 warnings.warn(BagTruncatedWarning(
                     f'{path}: truncated ({type(error).__name__}: {error}); played up to its '
@@ -193,7 +194,7 @@ class Playback:
         try:
             with open(file, 'rb') as handle:
                 summary = make_reader(handle, validate_crcs=True).get_summary()
-        except (McapError, EOFError, ValueError, OSError, AssertionError):
+        except (McapError, EOFError, ValueError, OSError, AssertionError, struct.error):
             summary = None
         if summary is None:
             self.truncated.append(file)
