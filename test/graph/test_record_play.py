@@ -111,6 +111,12 @@ def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp
             reader.deserialize(raw, connection.msgtype)
             count += 1
     assert count == sum(len(v) for v in b.values())
+    # The recorded run replayed into the same controller, open loop: the same commands.
+    replayed = subprocess.run([SOLARTRACK, 'replay', bag_a, '--out', str(tmp_path / 'r')],
+                              env=ros_env, capture_output=True, text=True, timeout=120)
+    assert replayed.returncode == 0, replayed.stderr
+    assert 'identical to the 3000 recorded ones' in replayed.stdout, replayed.stdout
+    assert 'the recorded reference trajectory' in replayed.stdout
 
 
 def test_recorder_picks_up_a_topic_that_appears_later_and_splits(ros_env, tmp_path):

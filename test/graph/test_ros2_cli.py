@@ -17,6 +17,7 @@ import pytest
 pytestmark = pytest.mark.graph
 
 EXECUTABLES = {
+    ('solartrack_bag', 'player'): "bag:=''",
     ('solartrack_bag', 'recorder'): "output:=''",
     ('solartrack_control', 'controller'): 'algorithm:=mpc',
     ('solartrack_ephemeris', 'sun_reference'): 'algorithm:=psa',
@@ -54,6 +55,7 @@ def cli(ros2, ros_env):
             return process
         return subprocess.run([path, *args], env=env, capture_output=True, text=True,
                               timeout=timeout)
+    run.env = env
     yield run
     for process in started:
         if process.poll() is None:
@@ -132,3 +134,30 @@ def test_ros2_param_and_topic_hz_on_a_running_graph(cli, repo_root):
     # 900-950 Hz of the 1 kHz topics here; far below would mean the loop is not at 1 kHz.
     for topic, rate in rates.items():
         assert 700.0 < rate < 1100.0, (topic, rate)
+
+
+@pytest.mark.solo
+def test_ros2_topic_hz_sees_the_player_at_the_recorded_rate(cli, tmp_path):
+    """solartrack play of a 1 kHz recording: ros2 topic hz reads about 1 kHz."""
+    import sys
+    solartrack = os.path.join(os.path.dirname(sys.executable), 'solartrack')
+    runs = tmp_path / 'runs'
+    made = subprocess.run([solartrack, 'simulate', '--controller', 'pid', '--start', '12:00',
+                           '--end', '12:01', '--log-rate', 'full', '--out', str(runs)],
+                          capture_output=True, text=True, timeout=300)
+    assert made.returncode == 0, made.stderr
+    player = subprocess.Popen([solartrack, 'play', str(runs / 'pid-undisturbed'), '--topics',
+                               '/joint_states'], env=cli.env, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        hz = cli('topic', 'hz', '/joint_states', background=True)
+        time.sleep(10.0)
+        os.killpg(hz.pid, signal.SIGINT)
+        output, _ = hz.communicate(timeout=15)
+    finally:
+        os.killpg(player.pid, signal.SIGINT)
+        player.wait(timeout=30)
+    found = re.findall(r'average rate: ([0-9.]+)', output)
+    assert found, output
+    print('ros2 topic hz of the player:', found[-1])
+    assert 700.0 < float(found[-1]) < 1100.0, output

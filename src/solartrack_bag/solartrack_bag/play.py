@@ -33,6 +33,10 @@ from solartrack_bag.qos import parse_qos_profiles, QOS_DEFAULT, QosProfile
 from solartrack_bag.reader import _bag_files
 
 
+#: Messages held to put a file's messages in log-time order (see Playback._file_messages).
+REORDER_WINDOW = 4096
+
+
 @dataclass(frozen=True)
 class PlayTopic:
     """A topic of a bag, as a player needs it."""
@@ -261,11 +265,24 @@ class Playback:
     def _file_messages(self, file, start_ns):
         topics = self.topics
         if file in self._summaries:
+            # File order through a small reordering heap: every writer here (and rosbag2)
+            # writes in log-time order, up to local swaps; the library's own log-time order
+            # costs four times as much (40 us a message against 11 us).
+            heap = []
+            counter = 0
             with open(file, 'rb') as handle:
                 reader = make_reader(handle, validate_crcs=True)
                 for _, channel, message in reader.iter_messages(
-                        topics=list(topics), starting_at=start_ns, log_time_order=True):
-                    yield message.log_time, channel.topic, message.data
+                        topics=list(topics), starting_at=start_ns, log_time_order=False):
+                    heapq.heappush(heap, (message.log_time, counter, channel.topic,
+                                          message.data))
+                    counter += 1
+                    if len(heap) > REORDER_WINDOW:
+                        t_ns, _, topic, data = heapq.heappop(heap)
+                        yield t_ns, topic, data
+            while heap:
+                t_ns, _, topic, data = heapq.heappop(heap)
+                yield t_ns, topic, data
             return
         channels = {}
         pending = []

@@ -59,23 +59,43 @@ def recover_bag(path, output=None, **writer_kwargs):
     bag = _Bag(source, None)
     run_metadata = _run_metadata(bag.scans, bag.metadata)
     with BagWriter(output, run_metadata=run_metadata, **writer_kwargs) as writer:
-        batches = {}
-        for topic in sorted(bag.topics):
-            scan, channel_id = bag.topics[topic][0]
-            channel = scan.channels[channel_id]
-            schema = scan.schemas.get(channel.schema_id)
-            try:
-                qos = parse_qos_profiles(channel.metadata.get('offered_qos_profiles', ''))
-            except BagFormatError:
-                qos = []
-            definition = None
-            if schema is not None and schema.encoding == 'ros2msg' and schema.data:
-                definition = schema.data.decode('utf-8')
-            writer.add_topic(topic, bag.msgtype(topic), qos or QOS_DEFAULT,
-                             definition=definition,
-                             type_hash=channel.metadata.get('topic_type_hash') or None)
-            log, publish, payloads = _payloads(bag, topic)
-            if payloads:
-                batches[topic] = (log, payloads, publish)
-        writer.write_interleaved(batches)
+        writer.write_interleaved(copy_topics(bag, writer))
     return bag_info(output)
+
+
+def copy_topics(bag, writer):
+    """
+    Declare every topic of a read bag in a writer; return its messages as write batches.
+
+    Parameters
+    ----------
+    bag : solartrack_bag.reader._Bag
+        The opened source.
+    writer : BagWriter
+        The destination: each topic is added with its schema text, QoS and type hash.
+
+    Returns
+    -------
+    dict
+        Topic -> ``(log_t_ns, payloads, publish_t_ns)`` for :meth:`BagWriter.write_interleaved`.
+
+    """
+    batches = {}
+    for topic in sorted(bag.topics):
+        scan, channel_id = bag.topics[topic][0]
+        channel = scan.channels[channel_id]
+        schema = scan.schemas.get(channel.schema_id)
+        try:
+            qos = parse_qos_profiles(channel.metadata.get('offered_qos_profiles', ''))
+        except BagFormatError:
+            qos = []
+        definition = None
+        if schema is not None and schema.encoding == 'ros2msg' and schema.data:
+            definition = schema.data.decode('utf-8')
+        writer.add_topic(topic, bag.msgtype(topic), qos or QOS_DEFAULT,
+                         definition=definition,
+                         type_hash=channel.metadata.get('topic_type_hash') or None)
+        log, publish, payloads = _payloads(bag, topic)
+        if payloads:
+            batches[topic] = (log, payloads, publish)
+    return batches

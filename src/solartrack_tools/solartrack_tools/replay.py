@@ -216,35 +216,22 @@ def replay(bag, controller=None, params=None):
 def write_bag(source, out, result, argv):
     """Copy the recording into `out` with the new commands beside the recorded ones."""
     from solartrack_bag import BagWriter, encode_float64_multi_array, read_run_metadata
-    from solartrack_bag.play import Playback
+    from solartrack_bag.reader import _Bag
+    from solartrack_bag.recover import copy_topics
     metadata = read_run_metadata(source)
     n, differ, max_diff = result.comparison()
     metadata['replay'] = {'source': str(source), 'controller': result.controller,
                           'command': argv, 'samples': int(len(result.t_ns)),
                           'compared': n, 'differing': differ, 'max_abs_difference_nm': max_diff,
                           'reference': result.reference}
-    playback = Playback(source)
+    bag = _Bag(source, None)
     with BagWriter(out, run_metadata=metadata) as writer:
-        for topic in playback.topics.values():
-            writer.add_topic(topic.name, topic.msgtype, topic.offered,
-                             definition=topic.definition, type_hash=topic.type_hash)
+        batches = copy_topics(bag, writer)
         writer.add_topic(REPLAY_COMMANDS, 'std_msgs/msg/Float64MultiArray')
-        payloads = encode_float64_multi_array(result.new_nm)
-        # The new command of measurement k goes out at that measurement's log time.
-        js_times = _log_times(playback, '/joint_states')
-        k = 0
-        for t_ns, topic, data in playback.messages():
-            while k < len(js_times) and js_times[k] < t_ns:
-                writer.write(REPLAY_COMMANDS, int(js_times[k]), payloads[k])
-                k += 1
-            writer.write(topic, t_ns, data)
-        while k < len(js_times):
-            writer.write(REPLAY_COMMANDS, int(js_times[k]), payloads[k])
-            k += 1
-
-
-def _log_times(playback, topic):
-    return [t for t, name, _ in playback.messages() if name == topic]
+        # The new command of measurement k at that measurement's log time.
+        js_log = batches['/joint_states'][0]
+        batches[REPLAY_COMMANDS] = (js_log, encode_float64_multi_array(result.new_nm))
+        writer.write_interleaved(batches)
 
 
 def add_arguments(parser):
