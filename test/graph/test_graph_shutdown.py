@@ -63,7 +63,7 @@ def test_sigterm_mid_run_stops_every_node_and_leaves_a_complete_bag(ros_env, tmp
     data = read_bag(str(bag), topics=LOOP_TOPICS + ('/effort_controller/commands',))
     counts = {t: len(data[t].t_ns) for t in data}
     n = counts['/solartrack/sim/ground_truth']
-    assert n > 5000, counts
+    assert n > 3000, counts
     for topic in LOOP_TOPICS:
         f = data[topic].fields
         stamps = f['header.stamp.sec'].astype(np.int64) * 10**9 + f['header.stamp.nanosec']

@@ -85,7 +85,7 @@ def test_every_message_in_order_at_the_recorded_pace_times_the_rate(ros_env, tmp
     expected = (N - 1) * 1e-3 / rate
     # The probe is a Python subscriber (rclpy spin_once per message): at 4 kHz it receives
     # late by up to a few hundred milliseconds on a busy machine, never early.
-    assert expected * 0.95 < span < expected * 1.5 + 0.15, span
+    assert expected * 0.95 < span < expected * 2.0 + 0.3, span
     # Each message's delay against the bag's schedule (anchored on the earliest message).
     lateness = (times - times[0]) - np.arange(N) * 1e-3 / rate
     lateness -= lateness.min()

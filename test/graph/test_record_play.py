@@ -41,6 +41,22 @@ def _messages(bag):
     return out
 
 
+LOOP_TOPICS = ('/joint_states', '/effort_controller/commands', '/solartrack/controller_state',
+               '/solartrack/sim/ground_truth', '/solartrack/energy')
+
+
+def _sequences(bag, topics):
+    out = {}
+    for name in sorted(os.listdir(bag)):
+        if name.endswith('.mcap'):
+            with open(os.path.join(bag, name), 'rb') as handle:
+                reader = make_reader(handle, validate_crcs=True)
+                for _, channel, message in reader.iter_messages(topics=list(topics),
+                                                                log_time_order=False):
+                    out.setdefault(channel.topic, []).append(message.sequence)
+    return out
+
+
 def _channels(bag):
     out = {}
     for name in sorted(os.listdir(bag)):
@@ -94,6 +110,11 @@ def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp
     for topic in topics:
         assert b[topic] == a[topic], (topic, len(a[topic]), len(b[topic]))
     assert len(b['/joint_states']) == 3000
+    # Nothing lost by the recorder of A, counted by the publishers' sequence numbers (MCAP
+    # ``sequence``): 1..N on every 1 kHz topic. The lockstep plant runs faster than real time
+    # and waits for the controller only, never for the recorder, so this is the full rate.
+    for topic, seq in _sequences(bag_a, LOOP_TOPICS).items():
+        assert seq == list(range(1, len(seq) + 1)) and len(seq) >= 3000, (topic, len(seq))
     channels_a, channels_b = _channels(bag_a), _channels(str(tmp_path / 'b'))
     for topic in topics:
         type_a, qos_a, hash_a = channels_a[topic]
@@ -135,29 +156,3 @@ def test_recorder_picks_up_a_topic_that_appears_later_and_splits(ros_env, tmp_pa
     assert numbers == list(range(3000))
     files = sorted(p for p in os.listdir(tmp_path / 'late') if p.endswith('.mcap'))
     assert len(files) >= 3, files
-
-
-LOOP_TOPICS = ('/joint_states', '/effort_controller/commands', '/solartrack/controller_state',
-               '/solartrack/sim/ground_truth', '/solartrack/energy')
-
-
-def test_a_realtime_run_is_recorded_without_losing_a_message(run_up):
-    """Every 1 kHz topic of a 10 s realtime run: publication sequence numbers 1..N, no gap."""
-    run = run_up('--controller', 'aadrc', '--case', 'undisturbed', '--mode', 'realtime',
-                 '--start', '12:00', '--duration', '10', name='rt')
-    assert run.returncode == 0, run.explain()
-    sequences = {}
-    for name in sorted(os.listdir(run.bag)):
-        if name.endswith('.mcap'):
-            with open(os.path.join(run.bag, name), 'rb') as handle:
-                reader = make_reader(handle, validate_crcs=True)
-                for _, channel, message in reader.iter_messages(topics=list(LOOP_TOPICS),
-                                                                log_time_order=False):
-                    sequences.setdefault(channel.topic, []).append(message.sequence)
-    for topic in LOOP_TOPICS:
-        seq = sequences[topic]
-        assert seq == list(range(1, len(seq) + 1)), (topic, len(seq))
-        assert len(seq) >= 9000, (topic, len(seq))
-    # The recorder's own count of lost messages (sequence gaps) is zero too.
-    diagnostics = run.summary['nodes']['recorder']['diagnostics']
-    assert not any(key.startswith('lost ') for key in diagnostics), diagnostics

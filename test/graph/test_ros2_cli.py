@@ -138,7 +138,7 @@ def test_ros2_param_and_topic_hz_on_a_running_graph(cli, repo_root):
 
 @pytest.mark.solo
 def test_ros2_topic_hz_sees_the_player_at_the_recorded_rate(cli, tmp_path):
-    """solartrack play of a 1 kHz recording: ros2 topic hz reads about 1 kHz."""
+    """Solartrack play of a 1 kHz recording: ros2 topic hz reads about 1 kHz."""
     import sys
     solartrack = os.path.join(os.path.dirname(sys.executable), 'solartrack')
     runs = tmp_path / 'runs'

@@ -25,7 +25,7 @@ COMMANDS = '/effort_controller/commands'
 
 @pytest.fixture(scope='module')
 def recording(tmp_path_factory):
-    """A full-rate 5 s simulate bag of the AADRC in the disturbed case."""
+    """Return a full-rate 60 s simulate bag of the AADRC in the disturbed case."""
     out = tmp_path_factory.mktemp('replay')
     result = subprocess.run([SOLARTRACK, 'simulate', '--controller', 'aadrc', '--case',
                              'disturbed', '--start', '12:00', '--end', '12:01', '--log-rate',

@@ -32,7 +32,6 @@ from solartrack_bag.metadata import METADATA_FILENAME, parse_metadata
 from solartrack_bag.qos import parse_qos_profiles, QOS_DEFAULT, QosProfile
 from solartrack_bag.reader import _bag_files
 
-
 #: Messages held to put a file's messages in log-time order (see Playback._file_messages).
 REORDER_WINDOW = 4096
 

@@ -156,6 +156,11 @@ def run(node_factory, args=None, executable=None):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        # The node is done: a signal from now on (a launch stopping everything just as this
+        # node ended by itself) must not kill the exit. Python's own finalisation would put
+        # the default handlers back, and a SIGINT then ends the process with status -2.
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
 
 
 def run_with_parameters(node_factory, node_name, parameters, executable=None, ros_args=()):
