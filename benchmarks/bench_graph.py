@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-BARE = '''
+BARE = """
 import sys, time, json
 period = 1_000_000
 n = int(sys.argv[1])
@@ -46,7 +46,7 @@ for _ in range(n):
     deadline += period
 periods = [b - a for a, b in zip(errors, errors[1:])]
 print(json.dumps([abs(p) for p in periods]))
-'''
+"""
 
 
 def env(domain):
@@ -100,7 +100,7 @@ def jitter(tmp, seconds):
                       bare_periods.max())
     print(f'\n1. realtime 1 kHz, {seconds:g} s (window of {timing["ticks"]:.0f} controller '
           'ticks; the bare loop ran beside it)')
-    print(f'   |period error|      p50        p99        max')
+    print('   |period error|      p50        p99        max')
     print(f'   bare Python loop  {b50 * 1e6:7.0f} us {b99 * 1e6:7.0f} us {bmax * 1e6:7.0f} us')
     print(f'   controller        {timing["period_error_p50_s"] * 1e6:7.0f} us '
           f'{timing["period_error_p99_s"] * 1e6:7.0f} us '

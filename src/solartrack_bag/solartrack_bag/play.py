@@ -32,6 +32,8 @@ from solartrack_bag.metadata import METADATA_FILENAME, parse_metadata
 from solartrack_bag.qos import parse_qos_profiles, QOS_DEFAULT, QosProfile
 from solartrack_bag.reader import _bag_files
 
+#: History depth of the player's volatile publishers: one second at 1 kHz.
+PLAYER_DEPTH = 1000
 #: Messages held to put a file's messages in log-time order (see Playback._file_messages).
 REORDER_WINDOW = 4096
 
@@ -63,10 +65,11 @@ def publisher_qos(offered):
 
     As ``ros2 bag play``: the recorded reliability and durability when every recorded
     publisher agreed (best effort if any was best effort; transient local only if all were);
-    history keep-all for a reliable volatile topic (``ros2 bag play`` uses keep-last 10; at
-    1 kHz a subscriber a few milliseconds late would lose messages the bag holds), keep-last
-    with the recorded depth (at least 1) for a transient-local one, so a late subscriber gets
-    the last latched message(s).
+    history keep-last :data:`PLAYER_DEPTH` for a volatile topic (``ros2 bag play`` uses 10: at
+    1 kHz a subscriber 10 ms late would lose messages; keep-all would let one slow or dead
+    subscriber block the player until its lease expires, measured), keep-last with the
+    recorded depth (at least 1) for a transient-local one, so a late subscriber gets the last
+    latched message(s).
 
     Parameters
     ----------
@@ -86,9 +89,7 @@ def publisher_qos(offered):
     if latched:
         depth = max([1] + [p.depth for p in profiles if p.history == 'keep_last'])
         return PublisherQos(reliability, 'transient_local', 'keep_last', depth)
-    if best_effort:
-        return PublisherQos(reliability, 'volatile', 'keep_last', 1000)
-    return PublisherQos(reliability, 'volatile', 'keep_all', 1000)
+    return PublisherQos(reliability, 'volatile', 'keep_last', PLAYER_DEPTH)
 
 
 def _profiles(channel):

@@ -42,6 +42,7 @@ from solartrack_bag.errors import BagError
 from solartrack_bag.nodes.recorder import get_message
 from solartrack_node import diagnostics
 from solartrack_node.params import declare, on_set, Param
+from solartrack_node.qos import publish_waiting
 from solartrack_node.spin import run
 from std_srvs.srv import Trigger
 
@@ -303,7 +304,8 @@ class PlayerNode(Node):
                 break
             publisher = publishers.get(topic)
             if publisher is not None:
-                publisher.publish(bytes(data))
+                # Keep-last writers never block; publish_waiting covers a keep-all one.
+                publish_waiting(publisher, bytes(data))
                 self.published += 1
         self.stop.set()
         for publisher in publishers.values():
