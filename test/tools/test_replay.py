@@ -35,23 +35,31 @@ def recording(tmp_path_factory):
     return out / 'runs' / 'aadrc-disturbed'
 
 
+@pytest.fixture(scope='module')
+def same(recording):
+    """Return the CLI replay of the recording with its own controller (in its runs folder)."""
+    out = recording.parent / 'replayed'
+    result = _replay(recording, out)
+    assert result.returncode == 0, result.stderr
+    return out, result
+
+
 def _replay(bag, out, *args):
     return subprocess.run([SOLARTRACK, 'replay', str(bag), '--out', str(out), *args],
                           capture_output=True, text=True, timeout=300)
 
 
-def test_same_controller_gives_the_recorded_commands_bit_for_bit(recording, tmp_path):
-    result = _replay(recording, tmp_path / 'same')
-    assert result.returncode == 0, result.stderr
+def test_same_controller_gives_the_recorded_commands_bit_for_bit(recording, same):
+    out, result = same
     assert 'identical to the 60000 recorded ones: 0 of 60000 differ' in result.stdout
-    data = sb.read_bag(tmp_path / 'same', topics=[COMMANDS, R.REPLAY_COMMANDS])
+    data = sb.read_bag(out, topics=[COMMANDS, R.REPLAY_COMMANDS])
     assert np.array_equal(data[COMMANDS].data, data[R.REPLAY_COMMANDS].data)
     assert np.array_equal(data[COMMANDS].t_ns, data[R.REPLAY_COMMANDS].t_ns)
     # Everything the recording held is in the replay's bag.
-    before, after = sb.bag_info(recording), sb.bag_info(tmp_path / 'same')
+    before, after = sb.bag_info(recording), sb.bag_info(out)
     for topic, info in before.topics.items():
         assert after.topics[topic].message_count == info.message_count
-    assert sb.read_run_metadata(tmp_path / 'same')['replay']['differing'] == 0
+    assert sb.read_run_metadata(out)['replay']['differing'] == 0
 
 
 def test_another_controller_matches_the_controller_api_on_the_logged_inputs(recording):
@@ -91,8 +99,7 @@ def test_bad_input_is_one_line(recording, tmp_path):
     assert len(refused.stderr.strip().splitlines()) == 1, refused.stderr
 
 
-def test_compare_reads_a_folder_with_a_replay_and_names_each_kind(recording, tmp_path):
-    assert _replay(recording, recording.parent / 'replayed').returncode == 0
+def test_compare_reads_a_folder_with_a_replay_and_names_each_kind(recording, same, tmp_path):
     result = subprocess.run([SOLARTRACK, 'compare', str(recording.parent), '--out',
                              str(tmp_path / 'report'), '--quiet'], capture_output=True,
                             text=True, timeout=300)
