@@ -34,8 +34,24 @@ from solartrack_bag.reader import _bag_files
 
 #: History depth of the player's volatile publishers: one second at 1 kHz.
 PLAYER_DEPTH = 1000
-#: Messages held to put a file's messages in log-time order (see Playback._file_messages).
-REORDER_WINDOW = 4096
+
+
+def _reorder_window(summary):
+    """
+    Return how many messages a reordering heap needs for a file in log-time order, or None.
+
+    When the chunks' time ranges follow each other (each starts at or after the previous one
+    ended), a message can only be out of order within its own chunk, so a heap as deep as
+    the largest chunk (its message-index records hold 16 bytes a message) orders the file.
+    None when chunks overlap or the file has none.
+    """
+    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    if not chunks:
+        return None
+    for before, after in zip(chunks, chunks[1:]):
+        if after.message_start_time < before.message_end_time:
+            return None
+    return max(c.message_index_length // 16 for c in chunks) + 1
 
 
 @dataclass(frozen=True)
@@ -265,19 +281,26 @@ class Playback:
     def _file_messages(self, file, start_ns):
         topics = self.topics
         if file in self._summaries:
-            # File order through a small reordering heap: every writer here (and rosbag2)
-            # writes in log-time order, up to local swaps; the library's own log-time order
-            # costs four times as much (40 us a message against 11 us).
-            heap = []
-            counter = 0
+            window = _reorder_window(self._summaries[file])
             with open(file, 'rb') as handle:
                 reader = make_reader(handle, validate_crcs=True)
+                if window is None:
+                    # Overlapping chunks or none (rosbag2's fastwrite): the library's order.
+                    for _, channel, message in reader.iter_messages(
+                            topics=list(topics), starting_at=start_ns, log_time_order=True):
+                        yield message.log_time, channel.topic, message.data
+                    return
+                # Chunks that follow each other in time: file order through a reordering heap
+                # one chunk deep is exact, and four times cheaper than the library's log-time
+                # order (11 us a message against 40 us).
+                heap = []
+                counter = 0
                 for _, channel, message in reader.iter_messages(
                         topics=list(topics), starting_at=start_ns, log_time_order=False):
                     heapq.heappush(heap, (message.log_time, counter, channel.topic,
                                           message.data))
                     counter += 1
-                    if len(heap) > REORDER_WINDOW:
+                    if len(heap) > window:
                         t_ns, _, topic, data = heapq.heappop(heap)
                         yield t_ns, topic, data
             while heap:
