@@ -16,7 +16,7 @@ T0 = 1_700_000_000_000_000_000
 
 
 def _check(path, expected):
-    """Expected: list of (t_ns, topic, payload bytes) in any order."""
+    """Check the played messages against `expected` ((t_ns, topic, payload) in any order)."""
     got = [(t, topic, bytes(data)) for t, topic, data in Playback(path).messages()]
     assert [t for t, _, _ in got] == sorted(t for t, _, _ in got)
     assert sorted(got) == sorted(expected)
