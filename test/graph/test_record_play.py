@@ -93,6 +93,7 @@ def _wait_for_line(path, text, timeout=30.0):
 
 
 def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp_path):
+    wall_start_ns = time.time_ns()
     first = run_up('--controller', 'aadrc', '--case', 'disturbed', '--mode', 'lockstep',
                    '--start', '12:00', '--duration', '3', name='a')
     assert first.returncode == 0, first.explain()
@@ -115,6 +116,12 @@ def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp
     # and waits for the controller only, never for the recorder, so this is the full rate.
     for topic, seq in _sequences(bag_a, LOOP_TOPICS).items():
         assert seq == list(range(1, len(seq) + 1)) and len(seq) >= 3000, (topic, len(seq))
+    # Log times are the graph's sim time (the paper's day, 2021); publish times are the
+    # middleware's source timestamps, on the wall clock of this run.
+    with open(os.path.join(bag_a, 'a_0.mcap'), 'rb') as handle:
+        for _, channel, message in make_reader(handle).iter_messages(topics=['/joint_states']):
+            assert message.log_time < 1_700_000_000 * 10**9 < wall_start_ns
+            assert wall_start_ns <= message.publish_time <= time.time_ns()
     channels_a, channels_b = _channels(bag_a), _channels(str(tmp_path / 'b'))
     for topic in topics:
         type_a, qos_a, hash_a = channels_a[topic]

@@ -17,6 +17,9 @@ METRICS = '/solartrack/metrics'
 METRICS_SETTLED = '/solartrack/metrics_settled'   # the same, after the start-up transient
 GROUND_TRUTH = '/solartrack/sim/ground_truth'
 DIAGNOSTICS = '/diagnostics'
+#: ``solartrack replay``'s new commands, beside the recorded EFFORT_COMMANDS
+#: (std_msgs/msg/Float64MultiArray, one per recorded measurement).
+REPLAY_COMMANDS = '/solartrack/replay/effort_controller/commands'
 
 #: Topic -> message type, as in the design contract.
 TOPIC_TYPES = {

@@ -29,9 +29,8 @@ from pathlib import Path
 import sys
 
 import numpy as np
+from solartrack_bag.topics import REPLAY_COMMANDS
 from solartrack_tools.errors import ArgumentError
-
-REPLAY_COMMANDS = '/solartrack/replay/effort_controller/commands'
 
 
 class ReplayError(ValueError):
