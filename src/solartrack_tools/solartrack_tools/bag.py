@@ -7,7 +7,7 @@ folders of bags (every bag under them). recover copies every readable message of
 by a killed recorder (each complete chunk) into a complete bag that ros2 bag play accepts;
 the original is left untouched.
 
-Examples:
+Typical uses:
   solartrack bag info runs/live
   solartrack bag info runs/day            (a folder of bags)
   solartrack bag recover runs/killed -o runs/killed_recovered

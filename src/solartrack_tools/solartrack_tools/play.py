@@ -11,7 +11,7 @@ folder of bags plays each bag under it in turn (sorted by path). While it plays:
   ros2 service call /player/play_next std_srvs/srv/Trigger    play_next, is_paused)
   ros2 param set /player rate 0.5
 
-Examples:
+Typical uses:
   solartrack play runs/live
   solartrack play runs/live --rate 10 --topics /joint_states /solartrack/reference_trajectory
   solartrack play runs/live --clock --remap /joint_states:=/replayed/joint_states --loop

@@ -9,7 +9,7 @@ QoS and type hash. Log times come from the node's clock (--use-sim-time: /clock)
 times and publication sequence numbers from the middleware. A killed recorder leaves every
 complete chunk readable: solartrack bag recover DIR.
 
-Examples:
+Typical uses:
   solartrack record -a -o runs/live
   solartrack record /joint_states /effort_controller/commands -o runs/loop --max-bag-duration 60
   solartrack record -e '^/solartrack/' -x metrics -o runs/solartrack

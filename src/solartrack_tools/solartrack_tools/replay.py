@@ -17,7 +17,7 @@ controller: --controller (default the recorded one) with the paper's gains, or t
 configuration when it is the recorded controller; --param FIELD=VALUE overrides a field of
 its configuration class (values as JSON: 0.2, [1.0, 2.0]).
 
-Examples:
+Typical uses:
   solartrack replay runs/live --out runs/live-replay
   solartrack replay runs/day/aadrc-disturbed --controller aadrc --param l1=0.2 --out runs/l1
 
