@@ -61,3 +61,29 @@ def run_up(ros_env, tmp_path):
             run_dir = str(dirs[-1]) if dirs else str(tmp_path)
         return UpRun(result, run_dir, bag)
     return run
+
+
+@pytest.fixture
+def spawn():
+    """
+    Return ``spawn(command, **popen_kwargs) -> Popen``: processes stopped when the test ends.
+
+    Whatever the test's outcome, a process still running at teardown gets SIGINT, then
+    SIGKILL after 10 s, so that nothing a test started outlives it.
+    """
+    import signal
+    started = []
+
+    def start(command, **kwargs):
+        process = subprocess.Popen(command, **kwargs)
+        started.append(process)
+        return process
+    yield start
+    for process in started:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()

@@ -52,13 +52,13 @@ def _payloads(path, topic):
     return [bytes(data).hex() for _, name, data in Playback(path).messages() if name == topic]
 
 
-def _play(ros_env, tmp_path, bag, *play_args, probe_args=(), timeout=60, kill_player=False):
+def _play(spawn, ros_env, tmp_path, bag, *play_args, probe_args=(), timeout=60,
+          kill_player=False):
     out = tmp_path / 'probe.json'
-    probe = subprocess.Popen([sys.executable, PROBE, str(out), *probe_args], env=ros_env,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    player = subprocess.Popen([SOLARTRACK, 'play', str(bag), '--wait-for-subscribers', '1',
-                               *play_args], env=ros_env, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True)
+    probe = spawn([sys.executable, PROBE, str(out), *probe_args], env=ros_env,
+                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    player = spawn([SOLARTRACK, 'play', str(bag), '--wait-for-subscribers', '1', *play_args],
+                   env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     _, probe_err = probe.communicate(timeout=timeout)
     if kill_player:
         player.send_signal(signal.SIGINT)
@@ -70,9 +70,9 @@ def _play(ros_env, tmp_path, bag, *play_args, probe_args=(), timeout=60, kill_pl
 
 
 @pytest.mark.parametrize('rate', [1.0, 4.0])
-def test_every_message_in_order_at_the_recorded_pace_times_the_rate(ros_env, tmp_path, bag,
+def test_every_message_in_order_at_the_recorded_pace_times_the_rate(spawn, ros_env, tmp_path, bag,
                                                                     rate):
-    got, _ = _play(ros_env, tmp_path, bag, '--rate', str(rate),
+    got, _ = _play(spawn, ros_env, tmp_path, bag, '--rate', str(rate),
                    probe_args=('--topic', JS, '--topic',
                                '/other=std_msgs/msg/Float64MultiArray', '--latched',
                                '/latched=std_msgs/msg/Float64MultiArray',
@@ -95,8 +95,8 @@ def test_every_message_in_order_at_the_recorded_pace_times_the_rate(ros_env, tmp
           f'{np.percentile(lateness, 50) * 1e3:.2f}/{np.percentile(lateness, 99) * 1e3:.2f} ms')
 
 
-def test_start_offset_topics_and_remap(ros_env, tmp_path, bag):
-    got, _ = _play(ros_env, tmp_path, bag, '--start-offset', '1.5', '--topics',
+def test_start_offset_topics_and_remap(spawn, ros_env, tmp_path, bag):
+    got, _ = _play(spawn, ros_env, tmp_path, bag, '--start-offset', '1.5', '--topics',
                    '/joint_states', '--remap', '/joint_states:=/replayed',
                    probe_args=('--topic', '/replayed=sensor_msgs/msg/JointState', '--topic',
                                '/other=std_msgs/msg/Float64MultiArray', '--timeout', '6'))
@@ -104,11 +104,11 @@ def test_start_offset_topics_and_remap(ros_env, tmp_path, bag):
     assert got['topics']['/other'] == []
 
 
-def test_pause_play_next_resume_through_the_services(ros_env, tmp_path, bag):
+def test_pause_play_next_resume_through_the_services(spawn, ros_env, tmp_path, bag):
     steps = ('wait:1.0,call:is_paused,count,call:play_next,call:play_next,call:play_next,'
              'wait:0.5,count,call:resume,wait:0.3,call:pause,wait:0.2,count,wait:0.5,count,'
              'call:is_paused,call:toggle_paused')
-    got, _ = _play(ros_env, tmp_path, bag, '--start-paused', '--topics', '/joint_states',
+    got, _ = _play(spawn, ros_env, tmp_path, bag, '--start-paused', '--topics', '/joint_states',
                    probe_args=('--topic', JS, '--steps', steps, '--count', str(N),
                                '--timeout', '40'))
     services = got['services']
@@ -122,8 +122,9 @@ def test_pause_play_next_resume_through_the_services(ros_env, tmp_path, bag):
     assert [p for _, p in got['topics']['/joint_states']] == _payloads(bag, '/joint_states')
 
 
-def test_loop_plays_the_bag_again(ros_env, tmp_path, bag):
-    got, _ = _play(ros_env, tmp_path, bag, '--loop', '--rate', '4', '--topics', '/joint_states',
+def test_loop_plays_the_bag_again(spawn, ros_env, tmp_path, bag):
+    got, _ = _play(spawn, ros_env, tmp_path, bag, '--loop', '--rate', '4', '--topics',
+                   '/joint_states',
                    probe_args=('--topic', JS, '--count', str(N + 500), '--timeout', '40'),
                    kill_player=True)
     payloads = [p for _, p in got['topics']['/joint_states']]
@@ -131,8 +132,8 @@ def test_loop_plays_the_bag_again(ros_env, tmp_path, bag):
     assert payloads[:N] == source and payloads[N:N + 500] == source[:500]
 
 
-def test_clock_follows_the_bag_time(ros_env, tmp_path, bag):
-    got, _ = _play(ros_env, tmp_path, bag, '--clock', '100', '--topics', '/joint_states',
+def test_clock_follows_the_bag_time(spawn, ros_env, tmp_path, bag):
+    got, _ = _play(spawn, ros_env, tmp_path, bag, '--clock', '100', '--topics', '/joint_states',
                    probe_args=('--topic', JS, '--topic', '/clock=rosgraph_msgs/msg/Clock',
                                '--count', str(N + 150), '--timeout', '20'))
     clocks = []
@@ -144,10 +145,10 @@ def test_clock_follows_the_bag_time(ros_env, tmp_path, bag):
     assert T0_NS <= clocks[0] and clocks[-1] <= T0_NS + N * 1_000_000
 
 
-def test_split_truncated_and_sqlite3_bags_play(ros_env, tmp_path):
+def test_split_truncated_and_sqlite3_bags_play(spawn, ros_env, tmp_path):
     split = _write_bag(tmp_path / 'split', max_file_duration_ns=500_000_000)
     assert len(list(split.glob('*.mcap'))) == 4
-    got, _ = _play(ros_env, tmp_path, split, '--rate', '4', '--topics', '/joint_states',
+    got, _ = _play(spawn, ros_env, tmp_path, split, '--rate', '4', '--topics', '/joint_states',
                    probe_args=('--topic', JS, '--count', str(N), '--timeout', '30'))
     assert [p for _, p in got['topics']['/joint_states']] == _payloads(split, '/joint_states')
     # A truncated file: played to its last complete chunk, with a warning.
@@ -160,7 +161,7 @@ def test_split_truncated_and_sqlite3_bags_play(ros_env, tmp_path):
         expected = _payloads(cut, '/joint_states')
     assert 0 < len(expected) < N
     assert expected == _payloads(small, '/joint_states')[:len(expected)]
-    got, player_out = _play(ros_env, tmp_path, cut, '--topics', '/joint_states',
+    got, player_out = _play(spawn, ros_env, tmp_path, cut, '--topics', '/joint_states',
                             probe_args=('--topic', JS, '--count', str(len(expected)),
                                         '--timeout', '20'))
     assert [p for _, p in got['topics']['/joint_states']] == expected
@@ -176,6 +177,6 @@ def test_split_truncated_and_sqlite3_bags_play(ros_env, tmp_path):
                                            typestore=get_typestore(Stores.ROS2_JAZZY))
         for t_ns, payload in zip(times, source_payloads):
             writer.write(connection, t_ns, bytes.fromhex(payload))
-    got, _ = _play(ros_env, tmp_path, db, '--topics', '/joint_states',
+    got, _ = _play(spawn, ros_env, tmp_path, db, '--topics', '/joint_states',
                    probe_args=('--topic', JS, '--count', '300', '--timeout', '20'))
     assert [p for _, p in got['topics']['/joint_states']] == source_payloads

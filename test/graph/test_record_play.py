@@ -71,10 +71,10 @@ def _channels(bag):
     return out
 
 
-def _start_recorder(ros_env, tmp_path, *args, name='recorder'):
+def _start_recorder(spawn, ros_env, tmp_path, *args, name='recorder'):
     log = open(tmp_path / f'{name}.log', 'w')
-    process = subprocess.Popen([SOLARTRACK, 'record', *args], env=ros_env, stdout=log,
-                               stderr=subprocess.STDOUT, cwd=tmp_path)
+    process = spawn([SOLARTRACK, 'record', *args], env=ros_env, stdout=log,
+                    stderr=subprocess.STDOUT, cwd=tmp_path)
     return process, tmp_path / f'{name}.log'
 
 
@@ -92,14 +92,15 @@ def _wait_for_line(path, text, timeout=30.0):
     return False
 
 
-def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp_path):
+def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp_path, spawn):
     wall_start_ns = time.time_ns()
     first = run_up('--controller', 'aadrc', '--case', 'disturbed', '--mode', 'lockstep',
                    '--start', '12:00', '--duration', '3', name='a')
     assert first.returncode == 0, first.explain()
     bag_a = first.bag
     topics = sorted(set(Playback(bag_a).topics) - COMPARED_EXCLUDE)
-    recorder, log = _start_recorder(ros_env, tmp_path, *topics, '-o', str(tmp_path / 'b'))
+    recorder, log = _start_recorder(spawn, ros_env, tmp_path, *topics, '-o',
+                                    str(tmp_path / 'b'))
     assert _wait_for_line(log, 'recording'), log.read_text()
     play = subprocess.run([SOLARTRACK, 'play', bag_a, '--topics', *topics,
                            '--wait-for-subscribers', '1', '--rate', '2'],
@@ -147,10 +148,11 @@ def test_record_play_record_gives_the_same_messages_and_qos(run_up, ros_env, tmp
     assert 'the recorded reference trajectory' in replayed.stdout
 
 
-def test_recorder_picks_up_a_topic_that_appears_later_and_splits(ros_env, tmp_path):
+def test_recorder_picks_up_a_topic_that_appears_later_and_splits(ros_env, tmp_path, spawn):
     """-a records a publisher started after it; -d splits the bag into files by duration."""
-    recorder, log = _start_recorder(ros_env, tmp_path, '-a', '-x', '^/(rosout|parameter_events)$',
-                                    '-o', str(tmp_path / 'late'), '-d', '1')
+    recorder, log = _start_recorder(spawn, ros_env, tmp_path, '-a', '-x',
+                                    '^/(rosout|parameter_events)$', '-o',
+                                    str(tmp_path / 'late'), '-d', '1')
     assert _wait_for_line(log, 'recording'), log.read_text()
     time.sleep(1.0)
     talker = subprocess.run([sys.executable, TALKER, '/late/topic', '3000', '1000'],

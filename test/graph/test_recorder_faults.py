@@ -39,15 +39,15 @@ def _numbers(bag):
     return numbers
 
 
-def _recorder(ros_env, tmp_path, *args, preexec_fn=None, python_prelude=None):
+def _recorder(spawn, ros_env, tmp_path, *args, preexec_fn=None, python_prelude=None):
     log = open(tmp_path / 'recorder.log', 'w')
     if python_prelude:
         command = [sys.executable, '-c', python_prelude + '\nfrom solartrack_tools.cli import '
                    'main\nimport sys\nsys.exit(main(["record", *sys.argv[1:]]))', *args]
     else:
         command = [SOLARTRACK, 'record', *args]
-    process = subprocess.Popen(command, env=ros_env, stdout=log, stderr=subprocess.STDOUT,
-                               preexec_fn=preexec_fn, cwd=tmp_path)
+    process = spawn(command, env=ros_env, stdout=log, stderr=subprocess.STDOUT,
+                    preexec_fn=preexec_fn, cwd=tmp_path)
     return process, tmp_path / 'recorder.log'
 
 
@@ -60,17 +60,18 @@ def _wait_for(path, text, timeout=30.0):
     return False
 
 
-def _talker(ros_env, *args):
-    return subprocess.Popen([sys.executable, TALKER, '/t', *args], env=ros_env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _talker(spawn, ros_env, *args):
+    return spawn([sys.executable, TALKER, '/t', *args], env=ros_env, stdout=subprocess.PIPE,
+                 stderr=subprocess.PIPE, text=True)
 
 
-def test_a_killed_recorder_leaves_complete_chunks_that_recover_makes_a_bag(ros_env, tmp_path):
+def test_a_killed_recorder_leaves_complete_chunks_that_recover_makes_a_bag(ros_env, tmp_path,
+                                                                          spawn):
     bag = tmp_path / 'killed'
-    recorder, log = _recorder(ros_env, tmp_path, '/t', '-o', str(bag))
+    recorder, log = _recorder(spawn, ros_env, tmp_path, '/t', '-o', str(bag))
     assert _wait_for(log, 'recording /t to'), log.read_text()
     # 1 kB messages at 1 kHz: a 768 KiB chunk fills about every 0.75 s.
-    talker = _talker(ros_env, '20000', '1000', '--size', '1000', '--no-wait')
+    talker = _talker(spawn, ros_env, '20000', '1000', '--size', '1000', '--no-wait')
     assert _wait_for(log, 'recording /t (std_msgs/msg/String'), log.read_text()
     time.sleep(4.0)
     recorder.send_signal(signal.SIGKILL)
@@ -98,16 +99,18 @@ def test_a_killed_recorder_leaves_complete_chunks_that_recover_makes_a_bag(ros_e
     assert played == info.message_count
 
 
-def test_a_full_disk_stops_the_recorder_with_one_line_and_keeps_the_data(ros_env, tmp_path):
+def test_a_full_disk_stops_the_recorder_with_one_line_and_keeps_the_data(ros_env, tmp_path,
+                                                                         spawn):
     limit = 2_000_000
 
     def small_files():
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
     bag = tmp_path / 'full'
-    recorder, log = _recorder(ros_env, tmp_path, '/t', '-o', str(bag), preexec_fn=small_files)
+    recorder, log = _recorder(spawn, ros_env, tmp_path, '/t', '-o', str(bag),
+                              preexec_fn=small_files)
     assert _wait_for(log, 'recording /t to'), log.read_text()
-    talker = _talker(ros_env, '6000', '1000', '--size', '1000', '--no-wait')
+    talker = _talker(spawn, ros_env, '6000', '1000', '--size', '1000', '--no-wait')
     status = recorder.wait(timeout=60)
     talker.kill()
     talker.wait()
@@ -148,14 +151,15 @@ def test_a_bad_output_directory_is_refused_in_one_line(ros_env, tmp_path, case):
 
 
 def test_a_topic_whose_type_cannot_be_resolved_is_reported_the_others_recorded(ros_env,
-                                                                               tmp_path):
+                                                                               tmp_path,
+                                                                               spawn):
     bag = tmp_path / 'mixed'
     # This recorder cannot import geometry_msgs (as if that package were not installed).
-    recorder, log = _recorder(ros_env, tmp_path, '-a', '-x', '^/(rosout|parameter_events)$',
+    recorder, log = _recorder(spawn, ros_env, tmp_path, '-a', '-x', '^/(rosout|parameter_events)$',
                               '-o', str(bag),
                               python_prelude="import sys\nsys.modules['geometry_msgs'] = None")
     assert _wait_for(log, 'recording'), log.read_text()
-    talker = _talker(ros_env, '500', '500', '--point')
+    talker = _talker(spawn, ros_env, '500', '500', '--point')
     assert talker.wait(timeout=60) == 0, talker.stderr.read()
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(timeout=30) == 0, log.read_text()
