@@ -1,6 +1,7 @@
 """
 ``python -m solartrack_bag info BAG...``: what a bag holds, like ``ros2 bag info``, without ROS.
 
+A BAG may be a folder of bags (every bag under it). ``solartrack bag info`` is this command.
 Exit codes: 0 all bags read, 1 some bag could not be read (a one-line error names it; the other
 bags are still shown), 2 bad arguments.
 """
@@ -12,7 +13,7 @@ import sys
 import warnings
 
 from solartrack_bag.errors import BagError
-from solartrack_bag.reader import bag_info
+from solartrack_bag.reader import bag_info, find_bags
 
 
 def _utc(t_ns):
@@ -35,7 +36,60 @@ def _describe(info):
         lines.append('run:')
         for key, value in info.run_metadata.items():
             lines.append(f'  {key}: {json.dumps(value)}')
+    if info.topics:
+        lines.append('qos and type hash:')
+        for name, topic in sorted(info.topics.items()):
+            qos = ', '.join(
+                f'{q.reliability}/{q.durability}'
+                + (f'/{q.history} {q.depth}' if q.history != 'unknown' else '')
+                for q in topic.offered_qos_profiles)
+            lines.append(f'  {name:<{width}}  {qos}  {topic.type_description_hash or ""}'
+                         .rstrip())
     return '\n'.join(lines)
+
+
+def info_main(paths, prog='python -m solartrack_bag info'):
+    """
+    Print what each bag holds (folders: every bag under them); return the exit code.
+
+    Parameters
+    ----------
+    paths : list of str
+        Bag directories, ``.mcap`` files or folders of bags.
+    prog : str
+        Name in the error lines.
+
+    Returns
+    -------
+    int
+        0 when every bag was read, 1 otherwise.
+
+    """
+    status = 0
+    shown = 0
+    for path in paths:
+        try:
+            bags = find_bags(path)
+        except BagError as error:
+            print(f'{prog}: error: {error}', file=sys.stderr)
+            status = 1
+            continue
+        for bag in bags:
+            try:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter('always')
+                    info = bag_info(bag)
+            except BagError as error:
+                print(f'{prog}: error: {error}', file=sys.stderr)
+                status = 1
+                continue
+            for warning in caught:
+                print(f'{prog}: warning: {warning.message}', file=sys.stderr)
+            if shown:
+                print()
+            print(_describe(info))
+            shown += 1
+    return status
 
 
 def main(argv=None):
@@ -57,24 +111,10 @@ def main(argv=None):
                                      description='Inspect rosbag2 MCAP bags without ROS.')
     commands = parser.add_subparsers(dest='command', required=True)
     info_parser = commands.add_parser('info', help='topics, counts, times and run metadata')
-    info_parser.add_argument('bags', nargs='+', help='bag directories or .mcap files')
+    info_parser.add_argument('bags', nargs='+',
+                             help='bag directories, .mcap files or folders of bags')
     args = parser.parse_args(argv)
-    status = 0
-    for index, path in enumerate(args.bags):
-        try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter('always')
-                info = bag_info(path)
-        except BagError as error:
-            print(f'error: {error}', file=sys.stderr)
-            status = 1
-            continue
-        for warning in caught:
-            print(f'warning: {warning.message}', file=sys.stderr)
-        if index:
-            print()
-        print(_describe(info))
-    return status
+    return info_main(args.bags)
 
 
 if __name__ == '__main__':

@@ -33,30 +33,9 @@ def add_arguments(parser):
                          help='new bag directory (default BAG_recovered)')
 
 
-def _qos_line(profiles):
-    parts = []
-    for p in profiles:
-        parts.append(f'{p.reliability}/{p.durability}'
-                     + (f'/{p.history} {p.depth}' if p.history != 'unknown' else ''))
-    return ', '.join(parts)
-
-
-def describe(info):
-    """Return the lines ``solartrack bag info`` prints for one bag."""
-    from solartrack_bag.__main__ import _describe
-    lines = _describe(info).splitlines()
-    if info.topics:
-        lines.append('qos and type hash:')
-        width = max(len(name) for name in info.topics)
-        for _, topic in sorted(info.topics.items()):
-            lines.append(f'  {topic.name:<{width}}  {_qos_line(topic.offered_qos_profiles)}  '
-                         f'{topic.type_description_hash or ""}'.rstrip())
-    return lines
-
-
 def run(args):
     """Run ``solartrack bag``; return the exit status."""
-    from solartrack_bag import bag_info, find_bags, recover_bag
+    from solartrack_bag import recover_bag
     from solartrack_bag.errors import BagError
     if args.bag_command == 'recover':
         with warnings.catch_warnings(record=True) as caught:
@@ -69,28 +48,5 @@ def run(args):
             print(f'solartrack bag recover: warning: {warning.message}', file=sys.stderr)
         print(f'recovered {info.message_count} messages into {info.path}')
         return 0
-    status = 0
-    shown = 0
-    for path in args.bags:
-        try:
-            bags = find_bags(path)
-        except BagError as error:
-            print(f'solartrack bag info: error: {error}', file=sys.stderr)
-            status = 1
-            continue
-        for bag in bags:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter('always')
-                try:
-                    info = bag_info(bag)
-                except BagError as error:
-                    print(f'solartrack bag info: error: {error}', file=sys.stderr)
-                    status = 1
-                    continue
-            for warning in caught:
-                print(f'solartrack bag info: warning: {warning.message}', file=sys.stderr)
-            if shown:
-                print()
-            print('\n'.join(describe(info)))
-            shown += 1
-    return status
+    from solartrack_bag.__main__ import info_main
+    return info_main(args.bags, prog='solartrack bag info')
