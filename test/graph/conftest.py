@@ -66,10 +66,11 @@ def run_up(ros_env, tmp_path):
 @pytest.fixture
 def spawn():
     """
-    Return ``spawn(command, **popen_kwargs) -> Popen``: processes stopped when the test ends.
+    Return a Popen-like starter whose processes are stopped when the test ends.
 
-    Whatever the test's outcome, a process still running at teardown gets SIGINT, then
-    SIGKILL after 10 s, so that nothing a test started outlives it.
+    ``spawn(command, **popen_kwargs)`` returns the Popen. Whatever the test's outcome, a
+    process still running at teardown gets SIGINT, then SIGKILL after 10 s, so that nothing a
+    test started outlives it.
     """
     import signal
     started = []

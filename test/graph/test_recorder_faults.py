@@ -65,8 +65,8 @@ def _talker(spawn, ros_env, *args):
                  stderr=subprocess.PIPE, text=True)
 
 
-def test_a_killed_recorder_leaves_complete_chunks_that_recover_makes_a_bag(ros_env, tmp_path,
-                                                                          spawn):
+def test_a_killed_recorder_leaves_complete_chunks_that_recover_makes_a_bag(
+        ros_env, tmp_path, spawn):
     bag = tmp_path / 'killed'
     recorder, log = _recorder(spawn, ros_env, tmp_path, '/t', '-o', str(bag))
     assert _wait_for(log, 'recording /t to'), log.read_text()
@@ -99,8 +99,8 @@ def test_a_killed_recorder_leaves_complete_chunks_that_recover_makes_a_bag(ros_e
     assert played == info.message_count
 
 
-def test_a_full_disk_stops_the_recorder_with_one_line_and_keeps_the_data(ros_env, tmp_path,
-                                                                         spawn):
+def test_a_full_disk_stops_the_recorder_with_one_line_and_keeps_the_data(
+        ros_env, tmp_path, spawn):
     limit = 2_000_000
 
     def small_files():
@@ -150,9 +150,8 @@ def test_a_bad_output_directory_is_refused_in_one_line(ros_env, tmp_path, case):
         assert (output / 'something').read_text() == 'x'
 
 
-def test_a_topic_whose_type_cannot_be_resolved_is_reported_the_others_recorded(ros_env,
-                                                                               tmp_path,
-                                                                               spawn):
+def test_a_topic_whose_type_cannot_be_resolved_is_reported_the_others_recorded(
+        ros_env, tmp_path, spawn):
     bag = tmp_path / 'mixed'
     # This recorder cannot import geometry_msgs (as if that package were not installed).
     recorder, log = _recorder(spawn, ros_env, tmp_path, '-a', '-x', '^/(rosout|parameter_events)$',
