@@ -54,6 +54,12 @@ class MetricsNode(Node):
     def __init__(self):
         super().__init__('metrics')
         self.values = v = declare(self, PARAMS)
+        if v['join'] == 'stamp':
+            # Lockstep: the run's numbers wait for this node, so it is not a background
+            # consumer there: no nice, no batching (a niced, batched metrics node stalled for
+            # over 60 s behind a CPU-bound neighbour once in a fresh-clone CI run).
+            self.batch_period_s = 0.0
+            self.nice_increment = 0
         self.live = LiveMetrics(v['dt_s'], v['settle_s'], v['join'])
         self.decimation = max(1, int(round(v['publish_period_s'] / v['dt_s'])))
         self.k_last = (int(round(v['duration_s'] / v['dt_s'])) - 1) if v['duration_s'] else None
