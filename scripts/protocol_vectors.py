@@ -39,6 +39,7 @@ LAYOUTS = {
                                   'period_us', 'watchdog_ms', 'duty_limit', 'current_limit_ma']),
     0x06: ('INFO_REQUEST', '<', []),
     0x10: ('SIM_TRUTH', '<Iffffff', ['t_us', 'q0', 'q1', 'qd0', 'qd1', 'tau0', 'tau1']),
+    0x11: ('SIM_RESET', '<ff', ['q0', 'q1']),
 }
 
 
@@ -126,6 +127,7 @@ def frames():
     f.append(frame_vector('sim truth', 0x10, 100, {
         't_us': 100_000, 'q0': 1.5, 'q1': -0.25, 'qd0': 6.103515625e-05, 'qd1': -3.0517578125e-05,
         'tau0': 0.0, 'tau1': 0.3125}))
+    f.append(frame_vector('sim reset to a start pose', 0x11, 9, {'q0': 1.75, 'q1': 0.5}))
     return f
 
 
