@@ -55,10 +55,17 @@ def crc16_ccitt_false(data):
 
 
 def cobs_encode(data):
-    """COBS, as in Cheshire and Baker's paper: code byte = distance to the next zero."""
+    """COBS, as in Cheshire and Baker's paper: code byte = distance to the next zero.
+
+    A block of 254 non-zero bytes that ends the data is not followed by a code byte 0x01
+    (the common convention, e.g. Wikipedia's examples and the cobs package; frames here are
+    shorter than 254 bytes, so only this vector sees it).
+    """
     out = bytearray()
     block = bytearray()
+    full_at_end = False
     for byte in data:
+        full_at_end = False
         if byte == 0:
             out.append(len(block) + 1)
             out += block
@@ -69,8 +76,10 @@ def cobs_encode(data):
                 out.append(255)
                 out += block
                 block = bytearray()
-    out.append(len(block) + 1)
-    out += block
+                full_at_end = True
+    if not full_at_end:
+        out.append(len(block) + 1)
+        out += block
     return bytes(out)
 
 
