@@ -28,6 +28,8 @@
   <exec_depend>solartrack_bag</exec_depend>
   <exec_depend>solartrack_node</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>python3-serial</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -30,5 +30,6 @@ setup(
     python_requires='>=3.10',
     entry_points={'console_scripts': [
         'plant = solartrack_sim.nodes.plant:main',
+        'stm32_bridge = solartrack_sim.nodes.stm32_bridge:main',
     ]},
 )

@@ -59,7 +59,10 @@ class PlantSetup(NamedTuple):
         return self.encoder_config.noise_std_rad > 0.0
 
 
-def plant_setup(case='undisturbed', sensor='encoder', noise_std_rad=0.0):
+DRIVES = ('case', 'voltage')
+
+
+def plant_setup(case='undisturbed', sensor='encoder', noise_std_rad=0.0, drive='case'):
     """
     Configure the plant side of a case.
 
@@ -71,6 +74,10 @@ def plant_setup(case='undisturbed', sensor='encoder', noise_std_rad=0.0):
         One of :data:`SENSORS`.
     noise_std_rad : float
         Standard deviation of additive Gaussian angle noise before quantisation. [rad]
+    drive : {'case', 'voltage'}
+        ``'case'``: the case's drive (torque for the paper's cases, voltage for test_bed);
+        ``'voltage'``: the test bed's voltage-mode driver whatever the case (what a board
+        behind the serial link drives: the PWM duty sets the voltage, docs/hardware.md).
 
     Returns
     -------
@@ -87,6 +94,8 @@ def plant_setup(case='undisturbed', sensor='encoder', noise_std_rad=0.0):
         raise ConfigError(f'case={case!r} must be one of {list(CASES)}')
     if sensor not in SENSORS:
         raise ConfigError(f'sensor={sensor!r} must be one of {list(SENSORS)}')
+    if drive not in DRIVES:
+        raise ConfigError(f'drive={drive!r} must be one of {list(DRIVES)}')
     if isinstance(noise_std_rad, bool) or not isinstance(noise_std_rad, (int, float)) \
             or not math.isfinite(noise_std_rad) or noise_std_rad < 0.0:
         raise ConfigError(f'noise_std_rad={noise_std_rad!r} must be a finite number >= 0')
@@ -100,6 +109,8 @@ def plant_setup(case='undisturbed', sensor='encoder', noise_std_rad=0.0):
         actuator_config = ActuatorConfig.paper()
         wind_config = None
         chen_config = ChenConfig.paper() if case == 'disturbed' else None
+    if drive == 'voltage':
+        actuator_config = ActuatorConfig.test_bed()
     if sensor == 'encoder':
         encoder_config = EncoderConfig.test_bed(noise_std_rad=float(noise_std_rad))
     else:

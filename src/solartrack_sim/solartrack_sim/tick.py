@@ -203,3 +203,28 @@ def advance_kernel(plant_p, chen_p, wind_p, use_chen, use_wind, x, plant_in, che
     if use_wind:
         sw.wind_step_kernel(wind_p, wind, wind_normals, dt_s, wind)
     return status
+
+
+@numba.njit(cache=True, error_model='numpy')
+def advance_substeps_kernel(plant_p, chen_p, use_chen, x, plant_in, chen, dt_s, substeps):
+    """
+    Integrate the plant (and the Chen load) over one sample in ``substeps`` equal RK4 steps.
+
+    For a plant too stiff for one RK4 step per sample (the paper's mount behind a
+    voltage-mode driver, solartrack_sim.board); the inputs are held over the sample. No wind:
+    its gust process is defined per sample.
+
+    Returns
+    -------
+    int
+        The plant's status of the first step that failed, else ``plant.STATUS_OK``.
+
+    """
+    h = dt_s / substeps
+    for _ in range(substeps):
+        status = sp.plant_step_kernel(plant_p, x, plant_in, h, x)
+        if status != sp.STATUS_OK:
+            return status
+        if use_chen:
+            sc.chen_step_kernel(chen_p, chen, h, chen)
+    return sp.STATUS_OK

@@ -39,6 +39,7 @@ SUBCOMMANDS = (
     ('play', 'solartrack_tools.play'),
     ('bag', 'solartrack_tools.bag'),
     ('replay', 'solartrack_tools.replay'),
+    ('board', 'solartrack_sim.virtual_board'),
 )
 
 PROG = 'solartrack'

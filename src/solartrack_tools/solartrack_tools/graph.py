@@ -22,7 +22,7 @@ import math
 from typing import Optional
 
 MODES = ('lockstep', 'realtime')
-PLANTS = ('sim',)
+PLANTS = ('sim', 'board', 'stm32')
 
 #: Lockstep: /clock every this many steps (10 ms of sim time). Each /clock message costs every
 #: sim-time node a callback; at every step they took a quarter of the graph's CPU (a 30 s run:
@@ -54,7 +54,7 @@ class NodePlan:
 
 _CLASSES = {'recorder': 'RecorderNode', 'metrics': 'MetricsNode',
             'sun_reference': 'SunReferenceNode', 'controller': 'ControllerNode',
-            'plant': 'PlantNode'}
+            'plant': 'PlantNode', 'stm32_bridge': 'Stm32BridgeNode'}
 
 #: Process layouts: every node a process, or the plant and the controller in one container
 #: process (docs/graph.md, "Process layout").
@@ -71,6 +71,11 @@ class GraphPlan:
     nodes: tuple
     record: Optional[str]
     layout: str = 'processes'
+
+    @property
+    def loop_node(self):
+        """Return the name of the node that serves the plant's topics."""
+        return 'plant' if any(plan.name == 'plant' for plan in self.nodes) else 'stm32_bridge'
 
     def processes(self):
         """Return ``[(process name, [NodePlan...])]`` in start order for the layout."""
@@ -110,7 +115,7 @@ def run_metadata(scenario, mode, layout, duration_s):
 
 
 def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
-         layout='processes'):
+         layout='processes', plant='sim', port=None):
     """
     Plan the graph of a scenario.
 
@@ -130,6 +135,12 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
         for like any consumer.
     layout : str
         ``'processes'`` or ``'composed'`` (see :data:`LAYOUTS`).
+    plant : str
+        ``'sim'``: the plant node; ``'board'``: the bridge node to a virtual board
+        (``solartrack board``, which ``solartrack up`` starts on a pty); ``'stm32'``: the
+        bridge node to a board on ``port`` (realtime only).
+    port : str, optional
+        The bridge's serial port (the virtual board's pty link with ``'board'``).
 
     Returns
     -------
@@ -141,6 +152,16 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
         raise ValueError(f'mode={mode!r} must be one of {list(MODES)}')
     if layout not in LAYOUTS:
         raise ValueError(f'layout={layout!r} must be one of {list(LAYOUTS)}')
+    if plant not in PLANTS:
+        raise ValueError(f'plant={plant!r} must be one of {list(PLANTS)}')
+    if plant == 'stm32' and mode != 'realtime':
+        raise ValueError('plant=stm32: a real board runs in realtime (mode=realtime)')
+    if plant != 'sim' and layout != 'processes':
+        raise ValueError('the bridge runs in a process of its own (layout=processes)')
+    if plant != 'sim' and scenario.warmup_s:
+        raise ValueError('the bridge has no warm-up: use warmup 0 with a board')
+    if plant != 'sim' and not port:
+        raise ValueError(f'plant={plant!r} needs the serial port')
     window_s = scenario.n_steps * scenario.dt_s
     duration = window_s if duration_s is None else float(duration_s)
     if not (math.isfinite(duration) and 0.0 < duration <= window_s + 1e-9):
@@ -183,4 +204,14 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                                **{'min_subscribers.joint_states': 1 + rec,
                                   'min_subscribers.ground_truth': 1 + rec,
                                   'min_subscribers.energy': 1 + rec})))
+    if plant != 'sim':
+        # The bridge serves the plant's topics from the board (docs/hardware.md); the
+        # controller and everything else are unchanged.
+        nodes[-1] = NodePlan('stm32_bridge', 'solartrack_sim', 'stm32_bridge',
+                             'solartrack_sim.nodes.stm32_bridge', dict(
+                                 mode=mode, port=str(port), duration_s=duration,
+                                 **{'min_subscribers.joint_states': 1 + rec,
+                                    'min_subscribers.ground_truth':
+                                        1 + rec if plant == 'board' else 0,
+                                    'min_subscribers.energy': 1 + rec}))
     return GraphPlan(mode, scenario, duration, tuple(nodes), record, layout)

@@ -25,7 +25,8 @@ import time
 from solartrack_tools.errors import ArgumentError
 
 #: Order in which the nodes are stopped: the source of data first, the recorder last.
-STOP_ORDER = ('plant', 'plant+controller', 'controller', 'sun_reference', 'metrics', 'recorder')
+STOP_ORDER = ('plant', 'stm32_bridge', 'plant+controller', 'controller', 'sun_reference',
+              'metrics', 'recorder', 'board')
 
 
 def add_arguments(parser):
@@ -38,8 +39,15 @@ def add_arguments(parser):
         The subcommand's parser.
 
     """
-    parser.add_argument('--plant', default='sim', choices=('sim', 'stm32'),
-                        help='simulated plant (default) or the STM32 test bed (not yet)')
+    parser.add_argument('--plant', default='sim', choices=('sim', 'board', 'stm32'),
+                        help='sim: the simulated plant node (default); board: the STM32 '
+                             'bridge to a virtual board on a pty (solartrack board, started '
+                             'here); stm32: the bridge to a real board on --port (realtime)')
+    parser.add_argument('--port', metavar='DEVICE',
+                        help='--plant stm32: the board\'s serial port, e.g. /dev/ttyACM0')
+    parser.add_argument('--board-arg', action='append', default=[], metavar='ARG',
+                        help='--plant board: one more argument for solartrack board (e.g. '
+                             '--board-arg=--fault=drop@5-6)')
     parser.add_argument('--mode', default='lockstep', choices=('lockstep', 'realtime'),
                         help='lockstep: the plant publishes /clock and steps on each command '
                              '(deterministic, as fast as the machine allows); realtime: 1 kHz '
@@ -271,9 +279,10 @@ def run(args):
     """
     from solartrack_tools import graph
 
-    if args.plant != 'sim':
-        raise ArgumentError('--plant', 'the STM32 bridge is not built yet (docs/graph.md); '
-                            'use --plant sim')
+    if args.plant == 'stm32' and not args.port:
+        raise ArgumentError('--port', 'give the board\'s serial port with --plant stm32')
+    if args.port and args.plant != 'stm32':
+        raise ArgumentError('--port', 'only with --plant stm32')
     scenario = scenario_from_args(args)
     record = None
     if args.record:
@@ -282,14 +291,18 @@ def run(args):
             raise ArgumentError('--record', f'{record} exists and is not an empty directory')
         from solartrack_tools.cli import output_directory
         output_directory('--record', record.parent)
-    try:
-        the_plan = graph.plan(scenario, args.mode, args.duration,
-                              str(record) if record else None, layout=args.layout)
-    except ValueError as error:
-        raise ArgumentError('--duration', str(error)) from None
-    _apply_params(the_plan, args.param)
     run_dir = Path(str(record) + '.run') if record else Path(
         os.environ.get('TMPDIR', '/tmp')) / f'solartrack-up-{os.getpid()}'
+    port = args.port if args.plant == 'stm32' else (
+        str(run_dir / 'board.pty') if args.plant == 'board' else None)
+    try:
+        the_plan = graph.plan(scenario, args.mode, args.duration,
+                              str(record) if record else None, layout=args.layout,
+                              plant=args.plant, port=port)
+    except ValueError as error:
+        raise ArgumentError('--duration' if 'duration' in str(error) else '--plant',
+                            str(error)) from None
+    _apply_params(the_plan, args.param)
     (run_dir / 'logs').mkdir(parents=True, exist_ok=True)
     params = run_dir / 'params.yaml'
     params.write_text(the_plan.params_yaml(), encoding='utf-8')
@@ -312,6 +325,16 @@ def run(args):
     t0 = time.monotonic()
     try:
         monitor = _Monitor()
+        if args.plant == 'board':
+            out = open(run_dir / 'logs' / 'board.log', 'w', encoding='utf-8')
+            processes['board'] = subprocess.Popen(
+                [sys.executable, '-m', 'solartrack_sim.virtual_board', '--port-link', port,
+                 '--case', scenario.case, '--clock', args.mode, '--seed', str(scenario.seed),
+                 '--noise-std-rad', repr(scenario.noise_std_rad),
+                 '--summary', str(run_dir / 'board.json'), *args.board_arg],
+                stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                preexec_fn=_die_with_parent)
+            out.close()
         for name, members in the_plan.processes():
             out = open(run_dir / 'logs' / f'{name}.log', 'w', encoding='utf-8')
             if len(members) == 1:
@@ -333,7 +356,7 @@ def run(args):
             f'solar time), {len(the_plan.nodes)} nodes in {len(processes)} processes')
         log(f'logs in {run_dir / "logs"}')
         last_line = 0.0
-        ends_by_itself = ('plant', 'metrics', 'plant+controller')
+        ends_by_itself = (the_plan.loop_node, 'metrics', 'plant+controller')
         while not stop_requested:
             monitor.spin(0.2)
             usage.sample(processes)

@@ -51,6 +51,12 @@ def warm(report=print):
         loop.follower.set_knots(knots)
         for k in range(3):
             loop.step(knots.t0_ns + k * 1_000_000, 3.14, 1.3, 1e-3)
+    from solartrack_sim.board import VirtualBoard
+    for case in cases.CASES:
+        board = VirtualBoard(cases.plant_setup(case, drive='voltage'), (3.14, 1.3))
+        for _ in range(3):
+            board.sample()
+            board.actuate()
     for case in cases.CASES:
         plant = PlantLoop(cases.plant_setup(case, noise_std_rad=1e-4), (3.14, 1.3), 1e-3,
                           k_start=-1)
