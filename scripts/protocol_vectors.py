@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """
-Write the serial protocol's test vectors: docs/protocol_vectors.json and the tables of docs/protocol.md.
+Write the protocol's test vectors: docs/protocol_vectors.json, docs/protocol.md's tables.
 
 This script is a second, deliberately plain implementation of docs/protocol.md's framing (a
 bitwise CRC loop, a hand-written COBS encoder, ``struct`` layouts written out here): the
@@ -22,7 +22,8 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 JSON_PATH = ROOT / 'docs' / 'protocol_vectors.json'
 MD_PATH = ROOT / 'docs' / 'protocol.md'
-BEGIN = '<!-- vectors:begin (generated from protocol_vectors.json by scripts/protocol_vectors.py; a test checks it) -->'
+BEGIN = ('<!-- vectors:begin (generated from protocol_vectors.json by '
+         'scripts/protocol_vectors.py; a test checks it) -->')
 END = '<!-- vectors:end -->'
 
 VERSION = 1
@@ -55,7 +56,8 @@ def crc16_ccitt_false(data):
 
 
 def cobs_encode(data):
-    """COBS, as in Cheshire and Baker's paper: code byte = distance to the next zero.
+    """
+    COBS, as in Cheshire and Baker's paper: code byte = distance to the next zero.
 
     A block of 254 non-zero bytes that ends the data is not followed by a code byte 0x01
     (the common convention, e.g. Wikipedia's examples and the cobs package; frames here are
@@ -115,8 +117,8 @@ def frames():
         't_us': 4_294_967_295, 'counts0': 2_147_483_647, 'counts1': -2_147_483_648,
         'current_ma0': 32767, 'current_ma1': -32768, 'supply_mv': 65535, 'duty0': 0,
         'duty1': 0, 'status': 0x0002, 'last_cmd_seq': 65535, 'rx_bad': 65535}))
-    f.append(frame_vector('command enable', 0x02, 1, {'flags': 1, 'duty0': 2000,
-                                                        'duty1': -3000}))
+    f.append(frame_vector('command enable', 0x02, 1,
+                          {'flags': 1, 'duty0': 2000, 'duty1': -3000}))
     f.append(frame_vector('command disable (all zero body)', 0x02, 256, {
         'flags': 0, 'duty0': 0, 'duty1': 0}))
     f.append(frame_vector('command clear faults and enable, full scale', 0x02, 65535, {
@@ -169,7 +171,7 @@ def bad_frames():
 
 
 def stream():
-    """A byte stream mixing garbage, good frames and damaged ones, with what a receiver sees."""
+    """Return a byte stream of garbage, good and damaged frames, and what a receiver sees."""
     a = payload(0x02, 10, {'flags': 1, 'duty0': 1, 'duty1': 2})
     b = payload(0x02, 11, {'flags': 1, 'duty0': 3, 'duty1': 4})
     c = payload(0x06, 12, {})

@@ -1,5 +1,5 @@
 """
-The bridge's conversions (solartrack_sim.bridge) against the simulation's actuator model and the board.
+The bridge's conversions (solartrack_sim.bridge) against the actuator model and the board.
 
 The actuator kernel (voltage mode) is the independent reference: the duty the bridge computes
 for a torque must make the kernel apply that torque at standstill, and the power the bridge
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from solartrack_sim import actuator as sa
 from solartrack_sim import board as sb
-from solartrack_sim import cases, protocol as p
+from solartrack_sim import cases
+from solartrack_sim import protocol as p
 from solartrack_sim.bridge import BridgeConfig, ClockMap, SpeedEstimator
 from solartrack_sim.errors import ConfigError
 
@@ -39,7 +40,8 @@ def test_back_emf_compensation_applies_the_commanded_torque_at_the_measured_spee
     cfg = BridgeConfig(back_emf_compensation=True)
     duty, _ = cfg.duty(1, 0.3, qd, 12.0)
     out = kernel(cfg.actuator, duty / p.DUTY_FULL * 12.0, qd)
-    assert out[sa.OUT_TAU] == pytest.approx(0.3, abs=2 * cfg.actuator.stall_torque_nm / p.DUTY_FULL)
+    tolerance = 2 * cfg.actuator.stall_torque_nm / p.DUTY_FULL
+    assert out[sa.OUT_TAU] == pytest.approx(0.3, abs=tolerance)
 
 
 def test_duty_is_clipped_signed_and_safe_on_nan():
@@ -79,8 +81,8 @@ def test_board_encoder_counts_read_back_as_the_plant_encoder():
     assert 0.0 <= 2.0 - cfg.angle_rad(0, tel.counts0) < 2 * math.pi / 1440
 
 
-@pytest.mark.parametrize('bad', [dict(sign=(1, 0)), dict(counts_per_rev=(1440,)),
-                                 dict(speed_window=0), dict(duty_limit=10001)])
+@pytest.mark.parametrize('bad', [{'sign': (1, 0)}, {'counts_per_rev': (1440,)},
+                                 {'speed_window': 0}, {'duty_limit': 10001}])
 def test_invalid_configuration_is_refused_with_the_field(bad):
     with pytest.raises(ConfigError, match=next(iter(bad))):
         BridgeConfig(**bad)

@@ -1,12 +1,13 @@
 """
-Property tests of the codec with hypothesis: no crash, no bad-CRC frame accepted, resync, round trip.
+Property tests of the codec (hypothesis): no crash, no bad CRC accepted, resync, round trip.
 
 The accepted-frame check recomputes the CRC with an independent bitwise implementation.
 """
 
 import struct
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from solartrack_sim import protocol as p
 
 settings.register_profile('solartrack', max_examples=300, deadline=None)

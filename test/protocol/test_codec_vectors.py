@@ -1,5 +1,5 @@
 """
-The Python codec against docs/protocol_vectors.json (scripts/protocol_vectors.py's independent encoder).
+The Python codec against docs/protocol_vectors.json (an independent encoder's output).
 
 Every vector frame encodes to exactly its wire bytes and decodes to exactly its fields; every
 bad frame is dropped with exactly its reason; the mixed stream yields exactly its frames.

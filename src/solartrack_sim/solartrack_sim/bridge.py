@@ -77,10 +77,10 @@ class BridgeConfig:
             raise ConfigError('actuator.mode must be voltage: the board sets duties')
         if not (isinstance(self.speed_window, int) and 1 <= self.speed_window <= 1000):
             raise ConfigError(f'speed_window={self.speed_window!r} must be an '
-                                        'integer in [1, 1000]')
+                              'integer in [1, 1000]')
         if not (isinstance(self.duty_limit, int) and 0 <= self.duty_limit <= p.DUTY_FULL):
             raise ConfigError(f'duty_limit={self.duty_limit!r} must be in '
-                                        f'[0, {p.DUTY_FULL}]')
+                              f'[0, {p.DUTY_FULL}]')
 
     def angle_rad(self, axis, counts):
         """Return the joint angle of a count. [rad]."""
@@ -132,7 +132,8 @@ class BridgeConfig:
     def supply_power_w(self, supply_v, duty, current_a):
         """Return one axis's supply power from the measured duty (1e-4) and current. [W]."""
         a = self.actuator
-        power = supply_v * duty / p.DUTY_FULL * current_a + a.bridge_resistance_ohm * current_a ** 2
+        power = (supply_v * duty / p.DUTY_FULL * current_a
+                 + a.bridge_resistance_ohm * current_a ** 2)
         if power < 0.0:
             power *= a.regen_fraction
         return power + supply_v * a.quiescent_current_a + a.overhead_power_w

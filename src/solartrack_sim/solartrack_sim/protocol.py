@@ -185,7 +185,7 @@ _TYPE_OF = {cls: (t, layout) for t, (cls, layout, _) in TYPES.items()}
 class Frame(NamedTuple):
     """A decoded frame: its type, the sender's sequence number and the message."""
 
-    type: int
+    type: int  # noqa: A003 (the protocol's name for it)
     seq: int
     message: tuple
 

@@ -87,9 +87,9 @@ class PtyLink:
         self.link_path = link_path
         self.master = None
         self.slave = None
-        self.open()
+        self.open_pty()
 
-    def open(self):
+    def open_pty(self):
         """Open a new pty and point the link at it."""
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)
@@ -279,7 +279,7 @@ class BoardProcess:
         for kind in sorted(self.active - now):
             print(f'board: fault {kind} ends at {t_s:.3f} s', file=sys.stderr, flush=True)
             if kind == 'disconnect':
-                name = self.link.open()
+                name = self.link.open_pty()
                 print(f'board: link back on {name}', file=sys.stderr, flush=True)
             if kind == 'stuck_encoder':
                 self.board.set_stuck(0, False)
@@ -392,7 +392,7 @@ class BoardProcess:
 def add_arguments(parser):
     """Add the virtual board's options."""
     parser.add_argument('--port-link', required=True, metavar='PATH',
-                        help='symlink to create to the pty device (the bridge\'s port)')
+                        help="symlink to create to the pty device (the bridge's port)")
     parser.add_argument('--case', default='undisturbed', choices=cases.CASES,
                         help='plant behind the driver (default undisturbed)')
     parser.add_argument('--clock', default='realtime', choices=('realtime', 'lockstep'))

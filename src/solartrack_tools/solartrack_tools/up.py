@@ -44,7 +44,7 @@ def add_arguments(parser):
                              'bridge to a virtual board on a pty (solartrack board, started '
                              'here); stm32: the bridge to a real board on --port (realtime)')
     parser.add_argument('--port', metavar='DEVICE',
-                        help='--plant stm32: the board\'s serial port, e.g. /dev/ttyACM0')
+                        help="--plant stm32: the board's serial port, e.g. /dev/ttyACM0")
     parser.add_argument('--board-arg', action='append', default=[], metavar='ARG',
                         help='--plant board: one more argument for solartrack board (e.g. '
                              '--board-arg=--fault=drop@5-6)')
@@ -280,7 +280,7 @@ def run(args):
     from solartrack_tools import graph
 
     if args.plant == 'stm32' and not args.port:
-        raise ArgumentError('--port', 'give the board\'s serial port with --plant stm32')
+        raise ArgumentError('--port', "give the board's serial port with --plant stm32")
     if args.port and args.plant != 'stm32':
         raise ArgumentError('--port', 'only with --plant stm32')
     scenario = scenario_from_args(args)

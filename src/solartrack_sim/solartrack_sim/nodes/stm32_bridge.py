@@ -94,7 +94,7 @@ PARAMS = [
     Param('resistance_ohm', _MOTOR.resistance_ohm, 'Armature resistance. [ohm]',
           read_only=True, low=1e-3, high=1e3),
     Param('back_emf_compensation', False, "Add the measured speed's back-EMF to the duty "
-          '(off by default: on the paper\'s mount it made the azimuth oscillate, '
+          "(off by default: on the paper's mount it made the azimuth oscillate, "
           'docs/hardware.md).'),
     Param('speed_window', 20, 'Samples over which the speed is differenced.', read_only=True,
           low=1, high=1000),
@@ -105,7 +105,7 @@ PARAMS = [
           read_only=True, low=0, high=30000),
     Param('period_us', 1000, "The board's control period. [us]", read_only=True, low=250,
           high=10000),
-    Param('stale_after_s', 0.02, "Board state older than this: the safe command. [s]",
+    Param('stale_after_s', 0.02, 'Board state older than this: the safe command. [s]',
           low=1e-3, high=10.0),
     Param('command_timeout_s', 0.05, 'No controller command for this long: the safe '
           'command. [s]', low=1e-3, high=10.0),
@@ -364,7 +364,13 @@ class Stm32BridgeNode(Node):
                 message = p.InfoRequest() if self.info is None else p.Config(*self.board_config)
                 self.write(self.encode(message))
             return
-        if (self.info.variant != p.VARIANT_HARDWARE and not self.sim_reset_sent
+        if self.sim_reset_sent or self.telemetry is None:
+            return
+        if self.session > 1 and not self.status & p.ST_NO_COMMAND:
+            # A reconnection to a board that was commanded: its mount is where it is.
+            self.sim_reset_sent = True
+            return
+        if (self.info.variant != p.VARIANT_HARDWARE
                 and self.values['sim_start'] == 'reference'):
             pose = self.start_pose()
             if pose is None:
@@ -403,7 +409,7 @@ class Stm32BridgeNode(Node):
                 and self.sub_cmd.get_publisher_count() >= 1):
             return False
         self.started = True
-        self.get_logger().info('publishing the board\'s samples')
+        self.get_logger().info("publishing the board's samples")
         return True
 
     # ------------------------------------------------------------------ frames
@@ -470,7 +476,8 @@ class Stm32BridgeNode(Node):
                 / cfg.counts_per_rev[axis]
         self.check_encoder(tel, board_ns)
         self.qd = self.speed.update(board_ns // 1000, q[0], q[1])
-        self.supply_v = tel.supply_mv / 1000.0 if tel.supply_mv else self.values['supply_voltage_v']
+        self.supply_v = (tel.supply_mv / 1000.0 if tel.supply_mv
+                         else self.values['supply_voltage_v'])
         self.telemetry = tel
         if not self.ready():
             return
@@ -548,7 +555,7 @@ class Stm32BridgeNode(Node):
             self.problems.clear('command_rejected')
 
     def check_encoder(self, tel, board_ns):
-        """Encoder check: back-EMF says the joint moves, the counts say it stands still."""
+        """Check the encoders: the back-EMF says a joint moves, its count stands still."""
         a = self.cfg.actuator
         limit = self.values['encoder_check_rad_s']
         if limit <= 0.0:
@@ -578,7 +585,7 @@ class Stm32BridgeNode(Node):
 
     # ------------------------------------------------------------------ commands
     def on_command(self, data):
-        """A controller command: torque -> duty -> COMMAND frame (or the safe command)."""
+        """Turn a controller command into a COMMAND frame (or the safe command)."""
         now = time.monotonic_ns()
         self.last_command_ns = now
         self.counters['commands'] += 1
@@ -666,7 +673,7 @@ class Stm32BridgeNode(Node):
                 and now - self.link_since_ns >= self.values['recover_after_s'] * 1e9
                 and not self.clear_pending):
             self.clear_pending = True
-            self.get_logger().info('the board\'s frames are back: clearing its watchdog fault')
+            self.get_logger().info("the board's frames are back: clearing its watchdog fault")
 
     def on_clear_faults(self, request, response):
         """Operator: clear the board's latched faults and the bridge's encoder fault."""
