@@ -4,12 +4,16 @@
 #   make nucleo | qemu   one image
 #   make host-test       the host tests (CMake + ctest, gcc, sanitizers) in build/host/
 #   make sim-params      rewrite src/sim_params.h from the Python configuration
-#   make BUILD=/tmp/fw   build somewhere else (the pytest wrappers do)
+#   make qemu SIM_CASE=undisturbed   a QEMU image of another solartrack_sim case (header
+#                        generated into the build directory with the venv's python)
+#   make BUILD=/tmp/fw   build somewhere else (the pytest wrappers do); V=1 shows commands
 #
 # Each image prints its flash and RAM use (arm-none-eabi-size; RAM is .data + .bss, the stack
 # takes the rest of the 128 KB).
 
 BUILD ?= build
+V ?= 0
+Q := $(if $(filter 1,$(V)),,@)
 CROSS ?= arm-none-eabi-
 CC := $(CROSS)gcc
 OBJCOPY := $(CROSS)objcopy
@@ -21,7 +25,8 @@ RAM_BYTES := 131072
 CPU := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 CFLAGS := $(CPU) -std=c99 -Os -g3 -Wall -Wextra -Werror -Wshadow -Wundef -Wdouble-promotion \
           -ffunction-sections -fdata-sections -fno-common -ffp-contract=off \
-          -ffreestanding -fno-builtin-printf -MMD -MP -Isrc -Icommon
+          -ffreestanding -fno-builtin-printf -MMD -MP
+INCLUDES := -Isrc -Icommon
 LDFLAGS := $(CPU) -nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \
            -Wl,--no-warn-rwx-segments -Lcommon
 LDLIBS := -lm
@@ -54,22 +59,37 @@ endef
 
 $(BUILD)/nucleo/obj/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) -Inucleo -c $< -o $@
+	@echo "  CC      nucleo/$<"
+	$(Q)$(CC) $(CFLAGS) -Inucleo $(INCLUDES) -c $< -o $@
+
+ifneq ($(SIM_CASE),)
+QEMU_GEN := $(BUILD)/qemu/gen
+QEMU_INC := -I$(QEMU_GEN)
+$(QEMU_GEN)/sim_params.h: FORCE
+	@mkdir -p $(dir $@)
+	$(PYTHON) tools/gen_sim_params.py --case $(SIM_CASE) --output $@.new
+	@cmp -s $@.new $@ || mv $@.new $@; rm -f $@.new
+$(BUILD)/qemu/obj/qemu/board.o: $(QEMU_GEN)/sim_params.h
+FORCE:
+endif
 
 $(BUILD)/qemu/obj/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) -Iqemu -DSOLARTRACK_QEMU=1 -c $< -o $@
+	@echo "  CC      qemu/$<"
+	$(Q)$(CC) $(CFLAGS) $(QEMU_INC) -Iqemu $(INCLUDES) -DSOLARTRACK_QEMU=1 -c $< -o $@
 
 $(BUILD)/nucleo/solartrack.elf: $(NUCLEO_OBJS) nucleo/nucleo.ld common/sections.ld
-	$(CC) $(LDFLAGS) -Tnucleo/nucleo.ld -Wl,-Map=$(BUILD)/nucleo/solartrack.map \
+	@echo "  LD      $@"
+	$(Q)$(CC) $(LDFLAGS) -Tnucleo/nucleo.ld -Wl,-Map=$(BUILD)/nucleo/solartrack.map \
 	  $(NUCLEO_OBJS) $(LDLIBS) -o $@
 
 $(BUILD)/qemu/solartrack.elf: $(QEMU_OBJS) qemu/qemu.ld common/sections.ld
-	$(CC) $(LDFLAGS) -Tqemu/qemu.ld -Wl,-Map=$(BUILD)/qemu/solartrack.map \
+	@echo "  LD      $@"
+	$(Q)$(CC) $(LDFLAGS) -Tqemu/qemu.ld -Wl,-Map=$(BUILD)/qemu/solartrack.map \
 	  $(QEMU_OBJS) $(LDLIBS) -o $@
 
 %.bin: %.elf
-	$(OBJCOPY) -O binary $< $@
+	$(Q)$(OBJCOPY) -O binary $< $@
 
 host-test:
 	cmake -S test -B $(BUILD)/host -DCMAKE_BUILD_TYPE=Debug

@@ -127,8 +127,8 @@ void SysTick_Handler(void)
 
     app_period(&g_app, t, &s, NULL); /* applies the duties through apply_duty */
 
-    truth.tau[0] = (float)g_model.tau[0];
-    truth.tau[1] = (float)g_model.tau[1];
+    truth.tau[0] = (float)g_model.tau_applied[0];
+    truth.tau[1] = (float)g_model.tau_applied[1];
     app_send_sim_truth(&g_app, &truth);
     if (sim_model_advance(&g_model, (double)g_len_running * 1.0e-6) != SIM_STATUS_OK) {
         g_diag.plant_errors++;

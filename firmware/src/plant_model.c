@@ -277,12 +277,18 @@ int sim_encoder(const double *p, const double *q_true_rad, const double *noise, 
 
 int sim_substeps(const double *plant_p, double dt_s)
 {
-    double lambda_h = dt_s * plant_p[SIM_P_RATE_MAX];
-    if (!(lambda_h > SIM_MAX_LAMBDA_H)) {
-        return 1; /* also NaN: the step reports the bad dt */
+    /* solartrack_sim.board.VirtualBoard: max(1, ceil(dt / (0.5 max_dt))) with max_dt the
+     * RK4 bound 2.785 / rate_max (|lambda h| <= 1.39), the same count as the virtual board. */
+    double rate = plant_p[SIM_P_RATE_MAX];
+    if (!(rate > 0.0) || !(dt_s > 0.0)) {
+        return 1; /* no damping (or a bad dt, which the step reports) */
     }
-    double n = ceil(lambda_h / SIM_MAX_LAMBDA_H);
-    return n > 1000.0 ? 1000 : (int)n;
+    double max_dt = SIM_RK4_REAL_STABILITY / rate;
+    double n = ceil(dt_s / (0.5 * max_dt));
+    if (!(n > 1.0)) {
+        return 1;
+    }
+    return n > (double)SIM_MAX_SUBSTEPS ? SIM_MAX_SUBSTEPS : (int)n;
 }
 
 void sim_model_init(sim_model_t *m, const double *plant_p, const double *act_p,
@@ -296,6 +302,7 @@ void sim_model_init(sim_model_t *m, const double *plant_p, const double *act_p,
     }
     m->u[0] = m->u[1] = 0.0;
     m->tau[0] = m->tau[1] = 0.0;
+    m->tau_applied[0] = m->tau_applied[1] = 0.0;
     m->status = SIM_STATUS_OK;
     m->errors = 0u;
 }
@@ -324,6 +331,7 @@ bool sim_model_reset(sim_model_t *m, double q1, double q2)
     m->x[3] = 0.0;
     m->u[0] = m->u[1] = 0.0;
     m->tau[0] = m->tau[1] = 0.0;
+    m->tau_applied[0] = m->tau_applied[1] = 0.0;
     m->status = SIM_STATUS_OK;
     return true;
 }
@@ -372,9 +380,11 @@ void sim_model_sample(const sim_model_t *m, int32_t counts[2], int16_t current_m
 
 double sim_duty_to_torque(const double *act_p, int16_t duty)
 {
+    /* u = d x stall torque, stall = N eta Kt V_s / R (ActuatorConfig.stall_torque_nm), as
+     * solartrack_sim.board.VirtualBoard scales it. */
     double kt_joint = act_p[SIM_A_N] * act_p[SIM_A_ETA] * act_p[SIM_A_KT];
-    double v = (double)duty * 1.0e-4 * act_p[SIM_A_VS];
-    return v * kt_joint / act_p[SIM_A_R];
+    double stall = kt_joint * act_p[SIM_A_VS] / act_p[SIM_A_R];
+    return (double)duty * (stall / 10000.0);
 }
 
 void sim_model_apply(sim_model_t *m, const int16_t duty[2])
@@ -383,8 +393,10 @@ void sim_model_apply(sim_model_t *m, const int16_t duty[2])
     m->u[0] = sim_duty_to_torque(m->act_p, duty[0]);
     m->u[1] = sim_duty_to_torque(m->act_p, duty[1]);
     (void)sim_actuator(m->act_p, m->u, &m->x[2], act);
-    m->tau[0] = act[SIM_OUT_TAU_DRIVE];
-    m->tau[1] = act[SIM_OUT_TAU_DRIVE + 1];
+    for (int k = 0; k < 2; k++) {
+        m->tau[k] = act[SIM_OUT_TAU_DRIVE + k];
+        m->tau_applied[k] = act[SIM_OUT_TAU + k];
+    }
 }
 
 int sim_model_advance(sim_model_t *m, double dt_s)

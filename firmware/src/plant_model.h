@@ -95,8 +95,10 @@ int sim_actuator(const double *p, const double *u_cmd_nm, const double *qd_rad_s
 /* encoder_kernel: returns the number of axes in fault. */
 int sim_encoder(const double *p, const double *q_true_rad, const double *noise, double *out);
 
-/* RK4 substeps for one period: |lambda h| <= SIM_MAX_LAMBDA_H on the stiffest damping. */
-#define SIM_MAX_LAMBDA_H 1.0
+/* Equal RK4 substeps of one period (inputs held): the virtual board's rule, half the RK4
+ * stability bound of the stiffest damping; 1 for the test_bed plant at 1 ms, 46 for the
+ * paper's plant behind the voltage-mode drive. */
+#define SIM_MAX_SUBSTEPS 1000
 int sim_substeps(const double *plant_p, double dt_s);
 
 typedef struct {
@@ -106,6 +108,7 @@ typedef struct {
     double x[4];     /* true state [rad], [rad/s] */
     double u[2];     /* torque command of the duties on the bridges [N m] */
     double tau[2];   /* plant input over the current period (OUT_TAU_DRIVE) [N m] */
+    double tau_applied[2]; /* joint torque at the period start's speed (OUT_TAU) [N m] */
     int status;      /* last plant status; the state freezes on an error */
     uint32_t errors; /* periods whose step failed */
 } sim_model_t;
@@ -120,8 +123,10 @@ bool sim_model_reset(sim_model_t *m, double q1, double q2);
  * back-EMF), in mA saturated to int16. */
 void sim_model_sample(const sim_model_t *m, int32_t counts[2], int16_t current_ma[2]);
 /* Duty (1e-4 of the supply) -> the torque command whose calibrated voltage is duty * Vs
- * (actuator.py: "the command is the torque at standstill", u = V N eta Kt / R), then the
- * actuator's voltage branch with its limits -> the plant's input for the period. */
+ * (actuator.py: "the command is the torque at standstill", u = d V_s N eta Kt / R), then
+ * the actuator's voltage branch with its limits -> the plant's input for the period
+ * (OUT_TAU_DRIVE; the back-EMF damping is in the plant) and the torque SIM_TRUTH reports
+ * (OUT_TAU, as the virtual board does). */
 void sim_model_apply(sim_model_t *m, const int16_t duty[2]);
 double sim_duty_to_torque(const double *act_p, int16_t duty);
 /* Integrate over dt_s with the input held; returns the plant status. */

@@ -130,8 +130,13 @@ size_t proto_cobs_encode(const uint8_t *in, size_t len, uint8_t *out, size_t out
         out[w++] = in[i];
         code++;
         if (code == 0xFFu) {
-            /* A full block of 254 non-zero bytes: no implied zero after it. */
+            /* A full block of 254 non-zero bytes: no implied zero after it, and no code
+             * byte after it either if the data ends there (the common convention, that of
+             * the vectors and of the cobs package). */
             out[code_at] = code;
+            if (i + 1u == len) {
+                return w;
+            }
             code_at = w;
             if (w >= out_cap) {
                 return 0;

@@ -140,9 +140,10 @@ void wd_tick(wd_state_t *s, uint32_t t_us, const wd_inputs_t *in)
             latch_fault(s, PROTO_ST_WATCHDOG);
         }
     }
-    /* OVERCURRENT and DRIVER_FAULT latch whenever detected, enabled or not (the status
-     * table defines them without "while enabled"); a latched fault needs CLEAR_FAULTS. */
-    if (s->config.current_limit_ma != 0u) {
+    /* "The same happens with OVERCURRENT ... and with DRIVER_FAULT": the same condition,
+     * checked while ENABLED (as solartrack_sim.board.Watchdog does); a disabled board's
+     * bridges brake and carry no drive current. */
+    if ((s->status & PROTO_ST_ENABLED) != 0u && s->config.current_limit_ma != 0u) {
         int32_t lim = (int32_t)s->config.current_limit_ma;
         for (size_t k = 0; k < 2u; k++) {
             int32_t i = in->current_ma[k];
@@ -151,7 +152,7 @@ void wd_tick(wd_state_t *s, uint32_t t_us, const wd_inputs_t *in)
             }
         }
     }
-    if (in->driver_fault) {
+    if ((s->status & PROTO_ST_ENABLED) != 0u && in->driver_fault) {
         latch_fault(s, PROTO_ST_DRIVER_FAULT);
     }
     /* SUPPLY_LOW is not latched: duties are held at 0 while it is set, ENABLED stays. */
