@@ -26,3 +26,10 @@ python3-pvlib-pip:
 python3-zstandard:
   debian: [python3-zstandard]
   ubuntu: [python3-zstandard]
+python3-cobs-pip:
+  debian:
+    pip:
+      packages: [cobs]
+  ubuntu:
+    pip:
+      packages: [cobs]

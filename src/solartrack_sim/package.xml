@@ -30,6 +30,7 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-serial</exec_depend>
+  <exec_depend>python3-cobs-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -25,7 +25,7 @@ EXECUTABLES = {
     'solartrack_bag': {'player', 'recorder'},
     'solartrack_control': {'controller'},
     'solartrack_ephemeris': {'sun_reference'},
-    'solartrack_sim': {'plant'},
+    'solartrack_sim': {'plant', 'stm32_bridge'},
     'solartrack_tools': {'metrics', 'solartrack'},
 }
 # ROS packages a real Jazzy install has that the PyPI wheels do not (the launch files' needs).
@@ -46,7 +46,7 @@ LIBRARY_DEPENDENCIES = {
 # Keys present in ros/rosdistro's rosdep/python.yaml (checked against its Aug 2026 snapshot).
 UPSTREAM_ROSDEP_KEYS = {'python3-numpy', 'python3-scipy', 'python3-numba', 'python3-pandas',
                         'python3-matplotlib', 'python3-yaml', 'python3-pytest',
-                        'python3-rosbags-pip'}
+                        'python3-rosbags-pip', 'python3-serial'}
 
 
 @pytest.fixture(scope='module')
