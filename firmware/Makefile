@@ -38,7 +38,7 @@ QEMU_SRCS := $(COMMON_SRCS) src/plant_model.c qemu/board.c
 NUCLEO_OBJS := $(patsubst %.c,$(BUILD)/nucleo/obj/%.o,$(NUCLEO_SRCS))
 QEMU_OBJS := $(patsubst %.c,$(BUILD)/qemu/obj/%.o,$(QEMU_SRCS))
 
-.PHONY: all nucleo qemu host-test sim-params clean
+.PHONY: all nucleo qemu host-test sim-params print-cflags clean
 
 all: nucleo qemu
 
@@ -98,6 +98,9 @@ host-test:
 
 sim-params:
 	$(PYTHON) tools/gen_sim_params.py
+
+print-cflags:
+	@echo $(CFLAGS) $(INCLUDES)
 
 clean:
 	rm -rf $(BUILD)

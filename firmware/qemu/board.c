@@ -14,7 +14,10 @@
  *
  * Priorities: SysTick 0, USART1 1. Unlike a real UART, QEMU's holds the next byte until the
  * last one is read, so reception can wait behind the period without loss, and the period
- * never sees the board clock half-updated.
+ * never sees the board clock half-updated. QEMU writes every transmitted byte synchronously
+ * under its global lock, which starves its delivery of received bytes while the period's
+ * 72 bytes go out; uart_tx therefore takes a waiting received byte after each byte it sends
+ * (measured on two loaded cores: 300 received bytes/s without, several kB/s with).
  */
 #include <stdbool.h>
 #include <stddef.h>
@@ -49,6 +52,17 @@ static volatile uint32_t g_t_base;
 static volatile uint32_t g_len_running = 1000u;
 static volatile uint32_t g_len_next = 1000u;
 
+static uint32_t now_us(void);
+
+/* One received byte, if there is one (also called between transmitted bytes, see uart_tx). */
+static void uart_poll_rx(void)
+{
+    if ((USART_SR(USART1_BASE) & USART_SR_RXNE) != 0u) {
+        uint8_t byte = (uint8_t)USART_DR(USART1_BASE);
+        app_rx_byte(&g_app, byte, now_us());
+    }
+}
+
 static bool uart_tx(void *ctx, const uint8_t *data, size_t len)
 {
     (void)ctx;
@@ -61,6 +75,10 @@ static bool uart_tx(void *ctx, const uint8_t *data, size_t len)
             }
         }
         USART_DR(USART1_BASE) = data[i];
+        /* QEMU writes each byte synchronously under its global lock; a byte waiting in the
+         * receive register is taken here, so that reception is not starved while the
+         * period's 72 bytes go out (measured: without this, 300 received bytes/s). */
+        uart_poll_rx();
     }
     return true;
 }
@@ -80,10 +98,11 @@ static uint32_t now_us(void)
 
 void USART1_IRQHandler(void)
 {
-    while ((USART_SR(USART1_BASE) & (USART_SR_RXNE | USART_SR_ORE)) != 0u) {
-        uint8_t byte = (uint8_t)USART_DR(USART1_BASE);
-        app_rx_byte(&g_app, byte, now_us());
-    }
+    /* The period (SysTick, higher priority) also takes bytes, in uart_tx: the decoder must
+     * not be entered twice, so the period waits for this byte (a microsecond at most). */
+    uint32_t primask = irq_save();
+    uart_poll_rx();
+    irq_restore(primask);
 }
 
 static void apply_duty(void *ctx, const int16_t duty[2])

@@ -1,0 +1,227 @@
+"""
+Compare the QEMU build's C plant model (firmware/src/plant_model.c) with the Python kernels.
+
+The C code is built for the host as libsolartrack_plant.so (-O2, no fused multiply-adds) and
+called through ctypes with the very parameter arrays the Python configurations pack:
+plant_step_kernel, actuator_kernel and encoder_kernel for random states and inputs, and the
+board's period sequence (sample, duty -> torque, RK4 sub-steps) against the same sequence
+composed from the Python kernels. Tolerance: 1e-12 relative (observed: identical bits).
+"""
+
+import ctypes
+import math
+import os
+
+import numpy as np
+import pytest
+from solartrack_sim import actuator as sa
+from solartrack_sim import cases
+from solartrack_sim import encoder as se
+from solartrack_sim import plant as sp
+
+RTOL = 1e-12
+DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+INT16_P = ctypes.POINTER(ctypes.c_int16)
+
+
+@pytest.fixture(scope='module')
+def lib(host_build):
+    library = ctypes.CDLL(os.path.join(host_build, 'libsolartrack_plant.so'))
+    library.sim_plant_step.argtypes = [DOUBLE_P, DOUBLE_P, DOUBLE_P, ctypes.c_double, DOUBLE_P]
+    library.sim_plant_step.restype = ctypes.c_int
+    library.sim_actuator.argtypes = [DOUBLE_P, DOUBLE_P, DOUBLE_P, DOUBLE_P]
+    library.sim_actuator.restype = ctypes.c_int
+    library.sim_encoder.argtypes = [DOUBLE_P, DOUBLE_P, DOUBLE_P, DOUBLE_P]
+    library.sim_encoder.restype = ctypes.c_int
+    library.sim_substeps.argtypes = [DOUBLE_P, ctypes.c_double]
+    library.sim_substeps.restype = ctypes.c_int
+    library.sim_duty_to_torque.argtypes = [DOUBLE_P, ctypes.c_int16]
+    library.sim_duty_to_torque.restype = ctypes.c_double
+    library.st_board_run.argtypes = [DOUBLE_P, DOUBLE_P, DOUBLE_P, ctypes.c_double,
+                                     ctypes.c_double, INT16_P, ctypes.c_int, ctypes.c_double,
+                                     DOUBLE_P]
+    library.st_board_run.restype = ctypes.c_int
+    library.st_trace_columns.restype = ctypes.c_int
+    return library
+
+
+def ptr(array):
+    return array.ctypes.data_as(DOUBLE_P)
+
+
+def f64(values):
+    return np.ascontiguousarray(values, dtype=np.float64)
+
+
+def assert_close(c_value, py_value, what):
+    c_value = np.asarray(c_value, dtype=np.float64)
+    py_value = np.asarray(py_value, dtype=np.float64)
+    same_nan = np.isnan(c_value) == np.isnan(py_value)
+    assert same_nan.all(), f'{what}: NaN pattern differs'
+    finite = ~np.isnan(py_value)
+    scale = np.maximum(np.abs(py_value[finite]), 1e-300)
+    error = np.abs(c_value[finite] - py_value[finite]) / scale
+    assert (error <= RTOL).all(), f'{what}: relative error {error.max():.3g}'
+    return float(error.max()) if error.size else 0.0
+
+
+def setups():
+    """Return the plant sides a board can drive: each case behind the voltage-mode driver."""
+    return {case: cases.plant_setup(case, 'encoder', drive='voltage') for case in cases.CASES}
+
+
+def random_plant_params(rng):
+    """Random but valid parameter arrays (both Coriolis forms and eta levels, Coulomb on/off)."""
+    p = np.zeros(sp.N_PARAMS)
+    p[sp.P_A] = rng.uniform(1e-4, 1e-2)
+    p[sp.P_IX2] = rng.uniform(1e-5, 1e-2)
+    p[sp.P_C0] = rng.uniform(1e-5, 1e-2)
+    p[sp.P_D22] = rng.uniform(1e-3, 2e-2)
+    p[sp.P_MGL] = rng.uniform(0.0, 1.0)
+    p[sp.P_SIGMA] = rng.choice([0.0, 2.0])
+    p[sp.P_LEVEL] = rng.choice([0.0, 1.0])
+    p[sp.P_B1], p[sp.P_B2] = rng.uniform(0.0, 0.5, 2)
+    p[sp.P_FC1], p[sp.P_FC2] = rng.uniform(0.0, 0.5, 2) * rng.integers(0, 2, 2)
+    d11_min = min(p[sp.P_A], p[sp.P_IX2]) + p[sp.P_C0]
+    p[sp.P_RATE_MAX] = max(p[sp.P_B1] / d11_min, p[sp.P_B2] / p[sp.P_D22])
+    return p
+
+
+def test_plant_step_matches_plant_step_kernel(lib):
+    rng = np.random.default_rng(20261217)
+    arrays = [s.arrays['plant_p'] for s in setups().values()]
+    worst = 0.0
+    n = 0
+    for k in range(3000):
+        params = f64(arrays[k % len(arrays)] if k < 1500 else random_plant_params(rng))
+        x = f64(np.concatenate([rng.uniform(-3.5, 3.5, 2), rng.normal(0.0, 1.0, 2)
+                                * rng.choice([1e-4, 1e-2, 1.0])]))
+        u = f64(np.concatenate([rng.uniform(-2.5, 2.5, 2), rng.normal(0.0, 0.5, 2)]))
+        max_dt = 2.785 / params[sp.P_RATE_MAX] if params[sp.P_RATE_MAX] > 0 else 1e-2
+        dt = float(min(rng.uniform(1e-5, 1e-2), 0.99 * max_dt) if k % 7 else
+                   rng.uniform(1.0, 3.0) * max_dt)  # some beyond the bound: STIFF
+        x_py = np.empty(4)
+        x_c = np.empty(4)
+        status_py = sp.plant_step_kernel(params, x, u, dt, x_py)
+        status_c = lib.sim_plant_step(ptr(params), ptr(x), ptr(u), dt, ptr(x_c))
+        assert status_c == status_py, (k, status_c, status_py)
+        worst = max(worst, assert_close(x_c, x_py, f'step {k}'))
+        n += 1
+    # Non-finite inputs and a bad step size: the same status, the state unchanged.
+    params = f64(arrays[0])
+    for x, u, dt in [([math.nan, 0, 0, 0], [0, 0, 0, 0], 1e-3),
+                     ([0, 0, 0, 0], [math.inf, 0, 0, 0], 1e-3),
+                     ([0, 0, 0, 0], [0, 0, 0, 0], -1e-3), ([0, 0, 0, 0], [0, 0, 0, 0], math.nan)]:
+        x, u = f64(x), f64(u)
+        x_py, x_c = np.empty(4), np.empty(4)
+        assert lib.sim_plant_step(ptr(params), ptr(x), ptr(u), dt, ptr(x_c)) == \
+            sp.plant_step_kernel(params, x, u, dt, x_py)
+        assert_close(x_c, x_py, 'bad input')
+    print(f'\nplant_step: {n} random steps, worst relative difference {worst:.3g}')
+
+
+def test_actuator_and_encoder_match_the_kernels(lib):
+    rng = np.random.default_rng(7)
+    act_params = [f64(sa.ActuatorConfig.test_bed().params()),
+                  f64(sa.ActuatorConfig.paper().params()),
+                  f64(sa.ActuatorConfig(current_limit_a=0.5).params())]
+    worst = 0.0
+    for k in range(3000):
+        params = act_params[k % 3]
+        u = f64(rng.uniform(-3.0, 3.0, 2))
+        qd = f64(rng.normal(0.0, 1.0, 2))
+        if k % 50 == 0:
+            u[k % 2] = math.nan
+        out_py, out_c = np.empty(sa.N_OUT), np.empty(sa.N_OUT)
+        assert lib.sim_actuator(ptr(params), ptr(u), ptr(qd), ptr(out_c)) == \
+            sa.actuator_kernel(params, u, qd, out_py)
+        worst = max(worst, assert_close(out_c, out_py, f'actuator {k}'))
+    enc_params = [f64(se.EncoderConfig.test_bed().params()),
+                  f64(se.EncoderConfig(offset_rad=(0.001, -0.002), centre_counts=True,
+                                       noise_std_rad=1e-3).params()),
+                  f64(se.EncoderConfig(noise_std_rad=1e-3, noise_stage='post').params()),
+                  f64(se.EncoderConfig.ideal().params())]
+    for k in range(3000):
+        params = enc_params[k % 4]
+        q = f64(rng.uniform(-10.0, 10.0, 2))
+        quantum = params[se.E_QUANTUM]
+        if k % 3 == 0 and quantum > 0.0:   # on count edges
+            q = f64(np.round(q / quantum) * quantum)
+        noise = f64(rng.normal(0.0, 1.0, 2))
+        out_py, out_c = np.empty(se.N_OUT), np.empty(se.N_OUT)
+        assert lib.sim_encoder(ptr(params), ptr(q), ptr(noise), ptr(out_c)) == \
+            se.encoder_kernel(params, q, noise, out_py)
+        worst = max(worst, assert_close(out_c, out_py, f'encoder {k}'))
+    print(f'\nactuator and encoder: 6000 random calls, worst relative difference {worst:.3g}')
+
+
+def python_board_run(setup, q0, duties, dt_s):
+    """Run the board's period sequence with the Python kernels, written out independently."""
+    plant_p = setup.arrays['plant_p']
+    act_p = setup.arrays['act_p']
+    enc_p = setup.arrays['enc_p']
+    scale = setup.actuator_config.stall_torque_nm / 10000.0
+    max_dt = sa.with_back_emf(setup.plant_config, setup.actuator_config).max_stable_dt_s()
+    substeps = max(1, math.ceil(dt_s / (0.5 * max_dt)))
+    x = f64([q0[0], q0[1], 0.0, 0.0])
+    u_prev = f64([0.0, 0.0])
+    enc_out, act_out = np.empty(se.N_OUT), np.empty(sa.N_OUT)
+    rows = []
+    for d0, d1 in duties:
+        se.encoder_kernel(enc_p, x[0:2].copy(), f64([0.0, 0.0]), enc_out)
+        sa.actuator_kernel(act_p, u_prev, x[2:4].copy(), act_out)
+        current = [math.floor(1000.0 * act_out[sa.OUT_I + k] + 0.5) for k in range(2)]
+        row = [*x, enc_out[se.OUT_COUNT], enc_out[se.OUT_COUNT + 1], *current]
+        u = f64([d0 * scale, d1 * scale])
+        sa.actuator_kernel(act_p, u, x[2:4].copy(), act_out)
+        row += [act_out[sa.OUT_TAU_DRIVE], act_out[sa.OUT_TAU_DRIVE + 1],
+                act_out[sa.OUT_TAU], act_out[sa.OUT_TAU + 1], substeps]
+        plant_in = f64([act_out[sa.OUT_TAU_DRIVE], act_out[sa.OUT_TAU_DRIVE + 1], 0.0, 0.0])
+        for _ in range(substeps):
+            assert sp.plant_step_kernel(plant_p, x, plant_in, dt_s / substeps, x) == 0
+        u_prev = u
+        rows.append(row)
+    return np.array(rows)
+
+
+@pytest.mark.parametrize('case', ['test_bed', 'undisturbed'])
+@pytest.mark.parametrize('period_us', [1000, 250, 10000])
+def test_board_sequence_matches_the_python_kernels(lib, case, period_us):
+    setup = setups()[case]
+    rng = np.random.default_rng(period_us)
+    n = 400 if period_us < 10000 or case == 'test_bed' else 60
+    duties = rng.integers(-10000, 10001, size=(n, 2)).astype(np.int16)
+    duties[: n // 4] = 0
+    duties[n // 2: n // 2 + 20] = [[3000, -3000]]
+    dt_s = period_us * 1e-6
+    columns = lib.st_trace_columns()
+    trace = np.zeros((n, columns))
+    q0 = (0.3, 0.6)
+    status = lib.st_board_run(ptr(f64(setup.arrays['plant_p'])), ptr(f64(setup.arrays['act_p'])),
+                              ptr(f64(setup.arrays['enc_p'])), q0[0], q0[1],
+                              np.ascontiguousarray(duties).ctypes.data_as(INT16_P), n, dt_s,
+                              ptr(trace))
+    assert status == 0
+    expected = python_board_run(setup, q0, duties.tolist(), dt_s)
+    np.testing.assert_array_equal(trace[:, 4:8], expected[:, 4:8])   # counts and mA exactly
+    np.testing.assert_array_equal(trace[:, 12], expected[:, 12])     # substeps
+    worst = assert_close(trace[:, [0, 1, 2, 3, 8, 9, 10, 11]],
+                         expected[:, [0, 1, 2, 3, 8, 9, 10, 11]], f'{case} at {period_us} us')
+    assert np.ptp(trace[:, 0]) > 1e-4, 'the azimuth did not move'
+    print(f'\nboard sequence {case} at {period_us} us: {n} periods, '
+          f'{int(trace[0, 12])} RK4 steps each, worst relative difference {worst:.3g}')
+
+
+def test_duty_to_torque_is_the_virtual_boards_scale(lib):
+    act_p = f64(sa.ActuatorConfig.test_bed().params())
+    stall = sa.ActuatorConfig.test_bed().stall_torque_nm
+    for duty in (-10000, -1, 0, 1, 2500, 10000):
+        assert lib.sim_duty_to_torque(ptr(act_p), duty) == duty * (stall / 10000.0)
+
+
+def test_substeps_follow_the_rk4_bound(lib):
+    for setup in setups().values():
+        plant_p = f64(setup.arrays['plant_p'])
+        max_dt = sa.with_back_emf(setup.plant_config, setup.actuator_config).max_stable_dt_s()
+        for dt in (250e-6, 1e-3, 5e-3, 10e-3):
+            assert lib.sim_substeps(ptr(plant_p), dt) == max(1, math.ceil(dt / (0.5 * max_dt)))
