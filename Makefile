@@ -6,7 +6,7 @@ SHELL := /bin/bash
 export SOLARTRACK_VENV ?= $(CURDIR)/.venv
 VENV := $(SOLARTRACK_VENV)
 
-.PHONY: help setup demo test test-fast lint freeze clean
+.PHONY: help setup demo test test-fast lint freeze firmware clean
 
 help:  ## List the targets.
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
@@ -28,6 +28,9 @@ lint: setup  ## Only the linters: ruff, then ament_flake8 and ament_pep257.
 
 freeze:  ## Rewrite requirements/constraints.txt from the venv (after changing requirements).
 	@$(VENV)/bin/python scripts/freeze_constraints.py
+
+firmware:  ## Build both firmware images (Nucleo-F411RE, QEMU) into firmware/build/ (arm-none-eabi-gcc).
+	@$(MAKE) --no-print-directory -C firmware -j2 nucleo qemu
 
 clean:  ## Remove colcon's build/, install/ and log/ trees (never the venv).
 	rm -rf build install log
