@@ -123,6 +123,8 @@ def frames():
         'flags': 0, 'duty0': 0, 'duty1': 0}))
     f.append(frame_vector('command clear faults and enable, full scale', 0x02, 65535, {
         'flags': 3, 'duty0': 10000, 'duty1': -10000}))
+    f.append(frame_vector('command in current mode (68 mA, -12.5 mA)', 0x02, 77, {
+        'flags': 5, 'duty0': 680, 'duty1': -125}))
     f.append(frame_vector('config defaults', 0x03, 2, {
         'period_us': 1000, 'watchdog_ms': 5, 'duty_limit': 10000, 'current_limit_ma': 0}))
     f.append(frame_vector('config ack ok', 0x04, 7, {
@@ -204,8 +206,9 @@ def crc_vectors():
     return [{'data_hex': c.hex(), 'crc': crc16_ccitt_false(c)} for c in cases]
 
 
-ENABLE, CLEAR = 1, 2
+ENABLE, CLEAR, CURRENT = 1, 2, 4
 S_EN, S_WD, S_OC, S_DRV, S_LOW, S_NOCMD, S_RESET, S_REJ = 1, 2, 4, 8, 16, 32, 64, 128
+S_CUR = 512
 
 
 def ev_tick(t, status, duty, last=None, **inputs):
@@ -250,7 +253,7 @@ def watchdog_scenarios():
              ev_cmd(0, 10, ENABLE, [8000, -8000], S_EN | S_RESET, [5000, -5000], 10),
              ev_cmd(100, 11, ENABLE, [10001, 0], S_EN | S_RESET | S_REJ, [5000, -5000], 10),
              ev_cfg(150, [1000, 10, 5000, 0], 2, 255, [1000, 5, 5000, 0]),
-             ev_cmd(200, 12, ENABLE | 4, [0, 0], S_EN | S_RESET | S_REJ, [5000, -5000], 10),
+             ev_cmd(200, 12, ENABLE | 8, [0, 0], S_EN | S_RESET | S_REJ, [5000, -5000], 10),
              ev_tick(5000, S_EN | S_RESET | S_REJ, [5000, -5000], 10),
              ev_tick(5050, S_WD | S_RESET | S_REJ, [0, 0], 10),
              ev_cmd(5100, 13, CLEAR, [0, 0], 0, [0, 0], 13),
@@ -269,6 +272,18 @@ def watchdog_scenarios():
              ev_tick(4294967000, S_EN, [100, 200], 1),
              ev_tick(3704, S_EN, [100, 200], 1),                    # 5.000 ms after
              ev_tick(4704, S_WD, [0, 0], 1),
+         ]},
+        {'name': 'current mode: setpoints are not clamped by duty_limit, the watchdog is the '
+                 'same, CURRENT_MODE follows each accepted command',
+         'config': [1000, 5, 2000, 0], 'events': [
+             ev_cmd(0, 1, ENABLE | CLEAR | CURRENT, [6800, -9000], S_EN | S_CUR,
+                    [6800, -9000], 1),
+             ev_tick(1000, S_EN | S_CUR, [6800, -9000], 1),
+             ev_cmd(1500, 2, ENABLE | CURRENT, [10001, 0], S_EN | S_CUR | S_REJ,
+                    [6800, -9000], 1),
+             ev_tick(6001, S_WD | S_CUR | S_REJ, [0, 0], 1),
+             ev_cmd(6100, 3, ENABLE | CLEAR, [3000, 3000], S_EN, [2000, 2000], 3),
+             ev_cmd(6200, 4, CURRENT, [100, 100], S_CUR, [0, 0], 4),
          ]},
         {'name': 'over-current and driver faults latch; a low supply holds the duties at 0',
          'config': [1000, 5, 10000, 2000], 'events': [

@@ -5,15 +5,18 @@ The controller against the virtual board through the stm32_bridge node (issue 9)
 the plant node; the controller, the sun reference and the metrics node are unchanged. The
 board's clock steps on each command, so the runs are deterministic.
 
-- the loop closes over the serial protocol with a clean link (no dropped frame, no sequence
-  gap), every period sampled, commanded and published;
-- the azimuth tracks within the paper's 0.5 deg band; the elevation does not yet (strict
-  xfail, docs/hardware.md "What the board shows"): the paper's mount has no rotor inertia, so
-  behind a voltage-mode driver its back-EMF damping is 780 1/s on the elevation and the
-  AADRC's estimates lag it;
-- injected faults (corrupted bytes both ways, dropped frames, a disconnect) are detected and
-  counted, the board's watchdog trips while the link is down and the bridge re-enables it when
-  the link returns; every frame either side accepted is one the other side sent (frame logs).
+- the paper's scenario (AADRC, paper plant behind the board's current loop, the bridge's
+  default drive): the loop closes over the serial protocol with a clean link (no dropped
+  frame, no sequence gap, every period sampled and commanded), and after settling the error
+  stays within the paper's 0.5 deg band and within one encoder count of what the offline
+  engine (the simulated plant) gives for the same window;
+- the test_bed case through the board's voltage-mode driver (``drive:=duty``, no back-EMF
+  compensation: the engine's test_bed model of the paper's PWM drive) within one count of the
+  engine's settled band for that case;
+- injected faults (corrupted bytes both ways, dropped frames, garbage, a disconnect) are
+  detected and counted, the board's watchdog trips while the link is down and the bridge
+  re-enables it when the link returns; every frame either side accepted is one the other side
+  sent (frame logs).
 """
 
 import json
@@ -31,45 +34,54 @@ def _diag(summary, node):
     return {k.split(': ', 1)[1]: v for k, v in summary['nodes'][node]['diagnostics'].items()}
 
 
-_RUNS = {}
+COUNT_DEG = 0.25            # one encoder count
 
 
-@pytest.fixture
-def clean_run(run_up):
-    """One 6 s AADRC run through the virtual board (two tests read it; run once per worker)."""
-    if 'clean' not in _RUNS:
-        _RUNS['clean'] = run_up('--plant', 'board', '--controller', 'aadrc', '--case',
-                                'undisturbed', '--start', '12:00', '--duration', '6',
-                                '--settle', '3', record=False)
-    return _RUNS['clean']
+def _engine_settled_deg(controller, case, duration_s, settle_s):
+    from solartrack_tools import engine
+    result = engine.run(engine.Scenario(controller=controller, case=case, start_h=12.0,
+                                        end_h=12.0 + duration_s / 3600.0, settle_s=settle_s,
+                                        log_rate_hz=None))
+    return [math.degrees(v) for v in result.metrics_settled.error_max_abs_rad]
 
 
-def test_loop_closes_over_a_clean_link(clean_run):
-    run = clean_run
-    assert run.returncode == 0, run.explain()
+def _check_clean_link(run, periods):
     s = run.summary
     bridge = _diag(s, 'stm32_bridge')
     with open(os.path.join(run.run_dir, 'board.json')) as f:
         board = json.load(f)
     print(json.dumps({'bridge': bridge, 'board': board}, indent=1))
-    assert s['samples'] == 6000
+    assert s['samples'] == periods
     assert sum(int(bridge[f'frames dropped {r}']) for r in
                ('overrun', 'cobs', 'short', 'crc', 'version', 'type', 'length')) == 0
     assert int(bridge['frames lost (sequence gaps)']) == 0
     assert sum(board['rx_dropped'].values()) == 0
-    assert board['commands_accepted'] >= 6000 and board['watchdog_trips'] == 0
+    assert board['commands_accepted'] >= periods and board['watchdog_trips'] == 0
     assert board['sim_resets'] == 1
-    settled = [math.degrees(v) for v in s['settled']['error_max_abs_rad']]
-    print('settled max error az/el [deg]:', settled)
-    assert settled[0] < PAPER_BAND_DEG
 
 
-@pytest.mark.xfail(strict=True, reason='the paper mount behind a voltage-mode driver: the '
-                   'AADRC misses the band on the elevation (docs/hardware.md)')
-def test_elevation_in_the_paper_band(clean_run):
-    assert clean_run.returncode == 0, clean_run.explain()
-    settled = [math.degrees(v) for v in clean_run.summary['settled']['error_max_abs_rad']]
-    assert settled[1] < PAPER_BAND_DEG
+def test_paper_scenario_through_the_board_tracks_in_the_band(run_up):
+    run = run_up('--plant', 'board', '--controller', 'aadrc', '--case', 'undisturbed',
+                 '--start', '12:00', '--duration', '30', '--settle', '20', record=False)
+    assert run.returncode == 0, run.explain()
+    _check_clean_link(run, 30000)
+    settled = [math.degrees(v) for v in run.summary['settled']['error_max_abs_rad']]
+    engine = _engine_settled_deg('aadrc', 'undisturbed', 30.0, 20.0)
+    print('settled max error az/el [deg]: board', settled, 'engine', engine)
+    assert max(settled) < PAPER_BAND_DEG
+    assert all(b <= e + COUNT_DEG for b, e in zip(settled, engine))
+
+
+def test_test_bed_case_through_the_pwm_drive_as_the_engine(run_up):
+    run = run_up('--plant', 'board', '--controller', 'pid', '--case', 'test_bed',
+                 '--start', '12:00', '--duration', '20', '--settle', '10',
+                 '--param', 'stm32_bridge.drive=duty', record=False)
+    assert run.returncode == 0, run.explain()
+    _check_clean_link(run, 20000)
+    settled = [math.degrees(v) for v in run.summary['settled']['error_max_abs_rad']]
+    engine = _engine_settled_deg('pid', 'test_bed', 20.0, 10.0)
+    print('settled max error az/el [deg]: board', settled, 'engine', engine)
+    assert all(b <= e + COUNT_DEG for b, e in zip(settled, engine))
 
 
 def _log(path):

@@ -24,6 +24,7 @@ it 8 ms), holding the inputs, so the simulated mount is the paper's mount behind
 driver. Only the Chen load's ODE is sub-stepped with it; a case with wind needs no sub-steps.
 """
 
+import dataclasses
 import math
 
 from solartrack_sim import actuator as sa
@@ -67,6 +68,7 @@ class Watchdog:
         self.rejected = False
         self.supply_low = False
         self.accepted_duty = (0, 0)
+        self.current_mode = False
         self.last_cmd_seq = 0
         self.last_cmd_us = 0
         self.simulated = simulated
@@ -90,11 +92,13 @@ class Watchdog:
             s |= p.ST_CMD_REJECTED
         if self.simulated:
             s |= p.ST_SIMULATED
+        if self.current_mode:
+            s |= p.ST_CURRENT_MODE
         return s
 
     @property
     def duty(self):
-        """Return the duties on the bridges now (1e-4): zero unless enabled and supplied."""
+        """Return the setpoints now (duty 1e-4, current 0.1 mA): zero unless enabled, supplied."""
         if not self.enabled or self.supply_low:
             return (0, 0)
         return self.accepted_duty
@@ -102,14 +106,15 @@ class Watchdog:
     def command(self, t_us, seq, command):
         """Take a well-formed COMMAND received at board time t_us (section 3, steps 1-3)."""
         flags, d0, d1 = command
-        if (flags & ~p.COMMAND_FLAGS) or not (-p.DUTY_FULL <= d0 <= p.DUTY_FULL
-                                              and -p.DUTY_FULL <= d1 <= p.DUTY_FULL):
+        full = p.SETPOINT_FULL
+        if (flags & ~p.COMMAND_FLAGS) or not (-full <= d0 <= full and -full <= d1 <= full):
             self.rejected = True
             return
         self.last_cmd_seq = seq
         self.no_command = False
         self.rejected = False
         self.last_cmd_us = t_us
+        self.current_mode = bool(flags & p.CURRENT)
         if flags & p.CLEAR_FAULTS:
             self.latched = 0
         if flags & p.ENABLE:
@@ -117,9 +122,12 @@ class Watchdog:
                 self._disable()
                 self.rejected = True
                 return
-            lim = self.config.duty_limit
             self.enabled = True
-            self.accepted_duty = (max(-lim, min(lim, d0)), max(-lim, min(lim, d1)))
+            if self.current_mode:
+                self.accepted_duty = (d0, d1)
+            else:
+                lim = self.config.duty_limit
+                self.accepted_duty = (max(-lim, min(lim, d0)), max(-lim, min(lim, d1)))
         else:
             self._disable()
 
@@ -184,6 +192,20 @@ class VirtualBoard:
         self.seed = seed
         self.supply_mv = int(supply_mv)
         self.stall_torque_nm = setup.actuator_config.stall_torque_nm
+        self.joint_torque_per_amp = setup.actuator_config.joint_torque_per_amp_nm_a
+        self.supply_v = setup.actuator_config.supply_voltage_v
+        # The two drives: the voltage-mode driver (the setup's) and the current loop (an
+        # ideal current source within the supply voltage: the actuator's torque mode, the
+        # paper's simulation), each with its plant.
+        self.drives = {
+            False: (setup.arrays['act_p'], setup.arrays['plant_p']),
+            True: (dataclasses.replace(setup.actuator_config, mode='torque').params(),
+                   setup.plant_config.params()),
+        }
+        for act_p, plant_p in self.drives.values():
+            act_p.setflags(write=False)
+            plant_p.setflags(write=False)
+        self.mode = False
         dt_s = self.period_us * 1e-6
         max_dt = sa.with_back_emf(setup.plant_config, setup.actuator_config).max_stable_dt_s()
         self.substeps = max(1, math.ceil(dt_s / (0.5 * max_dt)))
@@ -195,11 +217,13 @@ class VirtualBoard:
         self.t_us = 0                 # board clock of the current period start
         self.counts = (0, 0)
         self.current_ma = (0, 0)
+        self.duty_applied = (0, 0)
         self.stuck = [None, None]     # frozen counts of a stuck encoder (fault injection)
 
     def reset_plant(self, q0_rad):
         """Put the mount at rest at q0 (SIM_RESET); the clock and the watchdog go on."""
         self.plant = PlantLoop(self.setup, q0_rad, self.period_us * 1e-6, self.seed, 0)
+        self.mode = False
 
     def sample(self):
         """
@@ -220,7 +244,7 @@ class VirtualBoard:
                 counts[axis] = self.stuck[axis]
         self.counts = tuple(counts)
         self.watchdog.tick(self.t_us, self.current_ma, self.supply_mv)
-        duty = self.watchdog.duty
+        duty = self.duty_applied
         return p.Telemetry(self.t_us % p.T_US_MOD, counts[0], counts[1], self.current_ma[0],
                            self.current_ma[1], self.supply_mv, duty[0], duty[1],
                            self.watchdog.status, self.watchdog.last_cmd_seq, 0)
@@ -241,16 +265,26 @@ class VirtualBoard:
 
         """
         d0, d1 = self.watchdog.duty
-        scale = self.stall_torque_nm / p.DUTY_FULL
         plant = self.plant
+        current = self.watchdog.current_mode and self.watchdog.enabled
+        if current != self.mode:
+            self.mode = current
+            plant.set_drive(*self.drives[current])
+        if current:
+            scale = self.joint_torque_per_amp * p.CURRENT_UNIT_A
+        else:
+            scale = self.stall_torque_nm / p.DUTY_FULL
         x = plant.x
         plant.apply(d0 * scale, d1 * scale)
         act = plant.act_out
+        self.duty_applied = tuple(
+            _clamp_i16(round(act[sa.OUT_V + axis] / self.supply_v * p.DUTY_FULL))
+            for axis in range(2))
         truth = p.SimTruth(self.t_us % p.T_US_MOD, x[0], x[1], x[2], x[3],
                            act[sa.OUT_TAU], act[sa.OUT_TAU + 1])
         self.current_ma = tuple(_clamp_i16(round(1000.0 * act[sa.OUT_I + axis]))
                                 for axis in range(2))
-        if self.substeps == 1:
+        if self.substeps == 1 or current:
             plant.advance()
         else:
             status = tick.advance_substeps_kernel(plant._plant_p, plant._chen_p, plant.use_chen,

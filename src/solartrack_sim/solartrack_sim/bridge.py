@@ -125,6 +125,21 @@ class BridgeConfig:
             return int(math.copysign(limit, value)), True
         return int(round(value)), False
 
+    def current(self, axis, tau_nm):
+        """
+        Return (setpoint, saturated) of a current-mode COMMAND for a joint torque.
+
+        The board's current loop makes the joint torque N eta Kt i (docs/protocol.md, "Two
+        drive modes"); the setpoint is i in 0.1 mA, within +-SETPOINT_FULL (1 A).
+        """
+        value = (self.sign[axis] * tau_nm / self.actuator.joint_torque_per_amp_nm_a
+                 / p.CURRENT_UNIT_A)
+        if not math.isfinite(value):
+            return 0, True
+        if abs(value) > p.SETPOINT_FULL:
+            return int(math.copysign(p.SETPOINT_FULL, value)), True
+        return int(round(value)), False
+
     def torque_nm(self, axis, current_a):
         """Return the joint torque of a measured motor current (signed by the drive). [N m]."""
         return self.sign[axis] * self.actuator.joint_torque_per_amp_nm_a * current_a

@@ -128,6 +128,17 @@ class PlantLoop:
         self._block = int(block)
         self.faults = 0
 
+    def set_drive(self, act_p, plant_p):
+        """
+        Change the drive from the next apply() on: actuator and matching plant parameters.
+
+        A board switches between its voltage-mode driver and its current loop
+        (solartrack_sim.board); the two need different plants (the back-EMF damping is in the
+        plant only in voltage mode, solartrack_sim.actuator.with_back_emf).
+        """
+        self._act_p = act_p
+        self._plant_p = plant_p
+
     def _stream(self, which):
         warm = self.k < 0
         key = (which, warm)

@@ -41,7 +41,10 @@ SIM_RESET = 0x11
 # COMMAND flags.
 ENABLE = 0x01
 CLEAR_FAULTS = 0x02
-COMMAND_FLAGS = ENABLE | CLEAR_FAULTS
+CURRENT = 0x04                        # setpoints are motor currents in CURRENT_UNIT_A
+COMMAND_FLAGS = ENABLE | CLEAR_FAULTS | CURRENT
+SETPOINT_FULL = 10000                 # the range of both setpoint kinds
+CURRENT_UNIT_A = 1e-4                 # 0.1 mA
 
 # TELEMETRY status bits.
 ST_ENABLED = 1 << 0
@@ -53,9 +56,10 @@ ST_NO_COMMAND = 1 << 5
 ST_RESET = 1 << 6
 ST_CMD_REJECTED = 1 << 7
 ST_SIMULATED = 1 << 8
+ST_CURRENT_MODE = 1 << 9
 ST_FAULTS = ST_WATCHDOG | ST_OVERCURRENT | ST_DRIVER_FAULT
 STATUS_NAMES = ('enabled', 'watchdog', 'overcurrent', 'driver_fault', 'supply_low',
-                'no_command', 'reset', 'cmd_rejected', 'simulated')
+                'no_command', 'reset', 'cmd_rejected', 'simulated', 'current_mode')
 
 # CONFIG_ACK results.
 ACK_OK = 0
@@ -94,7 +98,7 @@ class Telemetry(NamedTuple):
 
 
 class Command(NamedTuple):
-    """COMMAND: enable/clear flags and the two duties (1e-4)."""
+    """COMMAND: flags and the two setpoints (duty in 1e-4, or with CURRENT current in 0.1 mA)."""
 
     flags: int
     duty0: int

@@ -93,6 +93,10 @@ PARAMS = [
           read_only=True, low=1e-6, high=10.0),
     Param('resistance_ohm', _MOTOR.resistance_ohm, 'Armature resistance. [ohm]',
           read_only=True, low=1e-3, high=1e3),
+    Param('drive', 'current', "current: the board's current loop applies the commanded "
+          'torque (COMMAND with CURRENT); duty: PWM duties from the motor model (a board '
+          'without current loop, as the paper\'s test bed). docs/hardware.md.', read_only=True,
+          choices=('current', 'duty')),
     Param('back_emf_compensation', False, "Add the measured speed's back-EMF to the duty "
           "(off by default: on the paper's mount it made the azimuth oscillate, "
           'docs/hardware.md).'),
@@ -155,6 +159,7 @@ class Stm32BridgeNode(Node):
         self.board_config = p.Config(v['period_us'], v['watchdog_ms'], v['duty_limit'],
                                      v['current_limit_ma'])
         self.lockstep = v['mode'] == 'lockstep'
+        self.current_drive = v['drive'] == 'current'
         self.problems = diagnostics.Problems(self.get_logger())
         self.lock = threading.Lock()            # the port and the command state
         self.stop = threading.Event()
@@ -216,6 +221,7 @@ class Stm32BridgeNode(Node):
         # Commands.
         self.last_command_ns = None              # monotonic arrival of the last command
         self.clear_pending = False
+        self.recoveries = 0
         self.encoder_fault = False
         self.encoder_suspect_since = None
         self.pending = {}                        # seq -> send time (latency)
@@ -377,6 +383,7 @@ class Stm32BridgeNode(Node):
                 return
             self.write(self.encode(p.SimReset(*pose)))
             self.sim_reset_sent = True
+            self.speed.reset()            # the counts jump to the new pose
             self.get_logger().info(f'simulated board reset to the reference pose '
                                    f'({pose[0]:.6f}, {pose[1]:.6f}) rad')
 
@@ -409,6 +416,7 @@ class Stm32BridgeNode(Node):
                 and self.sub_cmd.get_publisher_count() >= 1):
             return False
         self.started = True
+        self.speed.reset()
         self.get_logger().info("publishing the board's samples")
         return True
 
@@ -509,9 +517,16 @@ class Stm32BridgeNode(Node):
         qos.publish_waiting(self.pub_energy, self.energy_writer.encode(t_ns, terms, self.energy))
         self.counters['published'] += 1
         self.last_t_ns = t_ns
-        if self.duration_ns is not None and board_ns - self.board_start_ns >= self.duration_ns:
+        if self.duration_ns is not None and self.window_over(t_ns, board_ns):
             self.send_safe('the run is over')
             self.finished = True
+
+    def window_over(self, t_ns, board_ns):
+        """Return whether duration_s of the window has passed (from the reference's start)."""
+        table = self.follower.table
+        if table is not None:
+            return t_ns >= table.t0_ns + self.duration_ns
+        return board_ns - self.board_start_ns >= self.duration_ns
 
     def on_truth(self, truth):
         if not self.started or self.last_board_ns is None:
@@ -543,6 +558,8 @@ class Stm32BridgeNode(Node):
                                          'off', diagnostics.ERROR)
             else:
                 self.problems.clear(kind)
+        if not status & p.ST_WATCHDOG:
+            self.problems.clear('watchdog_recovered')
         if status & p.ST_RESET and self.values['homing'] == 'first_frame' and self.homed \
                 and self.counters['commands'] > 0 and not self.clear_pending:
             self.homed = False
@@ -604,15 +621,21 @@ class Stm32BridgeNode(Node):
         for kind in ('wrong_length_command', 'non_finite_command', 'malformed_command',
                      'command_timeout'):
             self.problems.clear(kind)
+        self.maybe_recover(now)
         reason = self.unsafe_reason(now)
         if reason is not None:
             self.counters['stale_overrides'] += reason == 'stale'
             self.send_safe(reason)
             return
-        d0, sat0 = self.cfg.duty(0, u1, self.qd[0], self.supply_v)
-        d1, sat1 = self.cfg.duty(1, u2, self.qd[1], self.supply_v)
-        self.counters['duty_saturated'] += sat0 or sat1
         flags = p.ENABLE
+        if self.current_drive:
+            d0, sat0 = self.cfg.current(0, u1)
+            d1, sat1 = self.cfg.current(1, u2)
+            flags |= p.CURRENT
+        else:
+            d0, sat0 = self.cfg.duty(0, u1, self.qd[0], self.supply_v)
+            d1, sat1 = self.cfg.duty(1, u2, self.qd[1], self.supply_v)
+        self.counters['duty_saturated'] += sat0 or sat1
         if self.clear_pending:
             flags |= p.CLEAR_FAULTS
             self.clear_pending = False
@@ -666,14 +689,20 @@ class Stm32BridgeNode(Node):
             self.problems.report('command_timeout', 'no command for more than '
                                  f'{self.values["command_timeout_s"]} s: safe command')
             self.send_safe('command timeout')
+        self.maybe_recover(now)
+
+    def maybe_recover(self, now):
+        """Clear a watchdog trip with the next command once the board's frames flow again."""
         status = self.status
         fresh = self.last_rx_ns is not None and now - self.last_rx_ns < 50_000_000
         if (status & p.ST_WATCHDOG and not status & (p.ST_OVERCURRENT | p.ST_DRIVER_FAULT)
                 and fresh and self.link_since_ns is not None
                 and now - self.link_since_ns >= self.values['recover_after_s'] * 1e9
-                and not self.clear_pending):
+                and not self.clear_pending and not self.encoder_fault):
             self.clear_pending = True
-            self.get_logger().info("the board's frames are back: clearing its watchdog fault")
+            self.recoveries += 1
+            self.problems.report('watchdog_recovered', 'the board\'s watchdog tripped and its '
+                                 'frames flow: clearing it with the next command')
 
     def on_clear_faults(self, request, response):
         """Operator: clear the board's latched faults and the bridge's encoder fault."""
@@ -710,6 +739,7 @@ class Stm32BridgeNode(Node):
                        'firmware': '' if info is None else
                        f'{info.fw_major}.{info.fw_minor}.{info.fw_patch}',
                        'configured': self.configured, 'frames received': self.decoder.frames,
+                       'watchdog recoveries': self.recoveries,
                        'frames lost (sequence gaps)': self.sequence.lost,
                        'frames repeated': self.sequence.repeated})
         values.update({f'frames dropped {reason}': n for reason, n in
