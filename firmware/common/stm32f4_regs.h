@@ -145,9 +145,12 @@
 #define TIM_ARR(b) REG32((b) + 0x2Cu)
 #define TIM_CCR1(b) REG32((b) + 0x34u)
 #define TIM_CCR2(b) REG32((b) + 0x38u)
+#define TIM_CCR4(b) REG32((b) + 0x40u)
 #define TIM_BDTR(b) REG32((b) + 0x44u)
 #define TIM_CR1_CEN (1u << 0)
 #define TIM_CR1_ARPE (1u << 7)
+#define TIM_CR1_CMS_CENTER1 (0x1u << 5) /* centre-aligned, compare flags counting down */
+#define TIM_CR2_MMS_OC4REF (0x7u << 4)  /* TRGO = OC4REF */
 #define TIM_DIER_UIE (1u << 0)
 #define TIM_DIER_CC1IE (1u << 1)
 #define TIM_SR_UIF (1u << 0)
@@ -162,6 +165,8 @@
 #define TIM_CCMR1_IC2F_POS 12u
 #define TIM_CCMR1_OC2PE (1u << 11)
 #define TIM_CCMR1_OC2M_PWM1 (0x6u << 12)
+#define TIM_CCMR2_OC4PE (1u << 11)
+#define TIM_CCMR2_OC4M_PWM2 (0x7u << 12)
 #define TIM_CCER_CC1E (1u << 0)
 #define TIM_CCER_CC2E (1u << 4)
 #define TIM_BDTR_MOE (1u << 15)
@@ -192,7 +197,19 @@
 #define ADC_SMPR2(b) REG32((b) + 0x10u)
 #define ADC_SQR1(b) REG32((b) + 0x2Cu)
 #define ADC_SQR3(b) REG32((b) + 0x34u)
+#define ADC_JSQR(b) REG32((b) + 0x38u)
+#define ADC_JDR1(b) REG32((b) + 0x3Cu)
+#define ADC_JDR2(b) REG32((b) + 0x40u)
 #define ADC_DR(b) REG32((b) + 0x4Cu)
+#define ADC_SR_JEOC (1u << 2)
+#define ADC_CR1_JEOCIE (1u << 7)
+#define ADC_CR2_JEXTSEL_TIM1_TRGO (0x1u << 16)
+#define ADC_CR2_JEXTEN_RISING (0x1u << 20)
+#define ADC_JSQR_JL_2 (0x1u << 20) /* two conversions: JSQ3 then JSQ4 into JDR1, JDR2 */
+#define ADC_JSQR_JSQ3_POS 10u
+#define ADC_JSQR_JSQ4_POS 15u
+#define ADC_SMP_28 0x2u
+#define ADC_SMP_480 0x7u
 #define ADC_CCR REG32(0x40012304u)
 #define ADC_CR1_SCAN (1u << 8)
 #define ADC_CR2_ADON (1u << 0)

@@ -3,10 +3,13 @@
  * sense and bus voltage (pin map in board_config.h and firmware/README.md).
  *
  * Contexts: USART2's interrupt (priority 0) receives bytes into the protocol decoder with
- * their arrival time and drains the transmit ring; TIM5's channel 1 compare (priority 1)
- * starts each control period: latch the encoders, the ADC and the DIAG lines, then
- * app_period (docs/protocol.md section 2, TELEMETRY: latch, apply the current command,
- * send). The main loop only sleeps.
+ * their arrival time and drains the transmit ring; the ADC's injected end of conversion
+ * (priority 1), once per PWM period at the centre of the on-times, senses both motor
+ * currents, runs the current loop of axes in current mode and sets the duties; TIM5's
+ * channel 1 compare (priority 2) starts each control period: latch the encoders, the period's
+ * mean current and duty, the bus voltage and the DIAG lines, then app_period
+ * (docs/protocol.md section 2, TELEMETRY: latch, apply the current command, send). The main
+ * loop only sleeps.
  */
 #include <stdbool.h>
 #include <stddef.h>
@@ -30,12 +33,26 @@ volatile board_diag_t g_diag;
 static app_t g_app;
 static clock_info_t g_clock;
 static volatile uint32_t g_period_us = 1000u;
-static uint32_t g_pwm_top; /* TIM1 ARR + 1 */
-static int16_t g_duty_applied[2];
+static uint32_t g_pwm_top; /* TIM1 ARR: centre-aligned, one PWM period is 2 ARR counts */
 static uint16_t g_enc_last[2];
 static int32_t g_enc_count[2];
 static uint8_t g_diag_low[2];
-static volatile uint16_t g_adc[3]; /* DMA target: AZ CS, EL CS, VBUS */
+static volatile uint16_t g_vbus_raw; /* DMA target: the bus divider, converted continuously */
+
+/* Shared between the period (writer of the setpoints) and the current loop (the rest);
+ * accessed by the period with interrupts off. */
+typedef struct {
+    int16_t setpoint[2]; /* duties (1e-4) or currents (0.1 mA) */
+    bool current;        /* setpoints are currents */
+    float integral[2];   /* the PI's integral term, a duty fraction */
+    float duty[2];       /* on the bridges now, a fraction in [-1, 1] */
+    float duty_limit;    /* CONFIG.duty_limit as a fraction: bounds the loop's duty */
+    float sum_duty[2];   /* sums over the control period, for TELEMETRY */
+    float sum_ma[2];
+    uint32_t samples;
+} drive_t;
+
+static volatile drive_t g_drive;
 
 /* ------------------------------------------------------------------------------------------ */
 /* GPIO */
@@ -102,55 +119,121 @@ static void gpio_init(void)
 }
 
 /* ------------------------------------------------------------------------------------------ */
-/* PWM: TIM1, edge aligned, 20 kHz from the APB2 timer clock, preloaded compare registers. */
+/* PWM: TIM1, centre aligned, 20 kHz from the APB2 timer clock, preloaded compare registers;
+ * CH4 (no pin) in PWM mode 2 with CCR4 = 1 makes TRGO rise at the counter's bottom, the
+ * centre of both channels' on-times, and starts the ADC's injected current samples there. */
 
 static void pwm_init(void)
 {
     RCC_APB2ENR |= RCC_APB2ENR_TIM1;
     (void)RCC_APB2ENR;
-    g_pwm_top = g_clock.tim_apb2_hz / PWM_HZ; /* 5000 at 100 MHz, 800 on the HSI */
+    g_pwm_top = g_clock.tim_apb2_hz / (2u * PWM_HZ); /* 2500 at 100 MHz, 400 on the HSI */
     TIM_CR1(TIM1_BASE) = 0u;
     TIM_PSC(TIM1_BASE) = 0u;
-    TIM_ARR(TIM1_BASE) = g_pwm_top - 1u;
+    TIM_ARR(TIM1_BASE) = g_pwm_top;
     TIM_CCR1(TIM1_BASE) = 0u;
     TIM_CCR2(TIM1_BASE) = 0u;
+    TIM_CCR4(TIM1_BASE) = 1u;
     TIM_CCMR1(TIM1_BASE) = TIM_CCMR1_OC1M_PWM1 | TIM_CCMR1_OC1PE | TIM_CCMR1_OC2M_PWM1 |
                            TIM_CCMR1_OC2PE;
+    TIM_CCMR2(TIM1_BASE) = TIM_CCMR2_OC4M_PWM2 | TIM_CCMR2_OC4PE;
     TIM_CCER(TIM1_BASE) = TIM_CCER_CC1E | TIM_CCER_CC2E;
+    TIM_CR2(TIM1_BASE) = TIM_CR2_MMS_OC4REF;
     TIM_EGR(TIM1_BASE) = TIM_EGR_UG;
     TIM_BDTR(TIM1_BASE) = TIM_BDTR_MOE;
-    TIM_CR1(TIM1_BASE) = TIM_CR1_ARPE | TIM_CR1_CEN;
+    TIM_CR1(TIM1_BASE) = TIM_CR1_CMS_CENTER1 | TIM_CR1_ARPE | TIM_CR1_CEN;
     gpio_config(AZ_PWM_PORT, AZ_PWM_PIN, GPIO_MODE_AF, GPIO_PULL_NONE, PWM_AF);
     gpio_config(EL_PWM_PORT, EL_PWM_PIN, GPIO_MODE_AF, GPIO_PULL_NONE, PWM_AF);
 }
 
 /* Section 2, COMMAND: positive duty is INA high, INB low; zero duty brakes (both low). */
 static void bridge_set(uint32_t ina_port, uint32_t ina_pin, uint32_t inb_port,
-                       uint32_t inb_pin, volatile uint32_t *ccr, int16_t duty)
+                       uint32_t inb_pin, volatile uint32_t *ccr, float duty)
 {
-    int32_t d = duty;
-    uint32_t mag = (uint32_t)(d < 0 ? -d : d);
-    if (mag > (uint32_t)PROTO_DUTY_MAX) {
-        mag = (uint32_t)PROTO_DUTY_MAX;
+    float mag = duty < 0.0f ? -duty : duty;
+    uint32_t counts = (uint32_t)(mag * (float)g_pwm_top + 0.5f);
+    if (counts > g_pwm_top) {
+        counts = g_pwm_top;
     }
-    if (mag == 0u) {
+    if (counts == 0u) {
         *ccr = 0u;
         gpio_write(ina_port, ina_pin, false);
         gpio_write(inb_port, inb_pin, false);
         return;
     }
-    gpio_write(ina_port, ina_pin, d > 0);
-    gpio_write(inb_port, inb_pin, d < 0);
-    *ccr = mag * g_pwm_top / (uint32_t)PROTO_DUTY_MAX;
+    gpio_write(ina_port, ina_pin, duty > 0.0f);
+    gpio_write(inb_port, inb_pin, duty < 0.0f);
+    *ccr = counts;
 }
 
-static void apply_duty(void *ctx, const int16_t duty[2])
+/* Called by the period with the setpoints for the period that starts now. */
+static void apply_duty(void *ctx, const int16_t setpoint[2], bool current)
 {
     (void)ctx;
-    bridge_set(AZ_INA_PORT, AZ_INA_PIN, AZ_INB_PORT, AZ_INB_PIN, &TIM_CCR1(TIM1_BASE), duty[0]);
-    bridge_set(EL_INA_PORT, EL_INA_PIN, EL_INB_PORT, EL_INB_PIN, &TIM_CCR2(TIM1_BASE), duty[1]);
-    g_duty_applied[0] = duty[0];
-    g_duty_applied[1] = duty[1];
+    uint32_t primask = irq_save();
+    for (size_t k = 0; k < 2u; k++) {
+        if (current && !g_drive.current) {
+            g_drive.integral[k] = g_drive.duty[k]; /* bumpless into the loop */
+        }
+        g_drive.setpoint[k] = setpoint[k];
+    }
+    g_drive.current = current;
+    g_drive.duty_limit = (float)app_config(&g_app)->duty_limit / (float)PROTO_DUTY_MAX;
+    irq_restore(primask);
+}
+
+static float clampf(float v, float lim)
+{
+    return v > lim ? lim : (v < -lim ? -lim : v);
+}
+
+/* VNH5019 CS is the magnitude of the high-side current (about 140 mV/A); the sign is the
+ * direction the bridge drives (section 2, TELEMETRY.current_ma). */
+static float current_a(uint32_t raw, float duty)
+{
+    float a = (float)raw * (ADC_VREF_MV / ADC_FULL_SCALE) / CS_MV_PER_A;
+    return duty < 0.0f ? -a : a;
+}
+
+/* The current loop, once per PWM period (docs/protocol.md, "Two drive modes": "the board
+ * closes a current loop on its current sense at the PWM rate ... duty_limit bounds the loop's
+ * duty"). A PI whose zero cancels the motor's R / L pole; the integral is held while the
+ * duty is at its bound (no wind-up). In duty mode the setpoint is the duty. */
+void ADC_IRQHandler(void)
+{
+    if ((ADC_SR(ADC1_BASE) & ADC_SR_JEOC) == 0u) {
+        return;
+    }
+    ADC_SR(ADC1_BASE) = ~ADC_SR_JEOC;
+    static const float wc = 6.2831853f * CURRENT_CROSSOVER_HZ;
+    static const float kp = wc * MOTOR_L_H / SUPPLY_NOMINAL_V;
+    static const float ki_ts = wc * MOTOR_R_OHM / SUPPLY_NOMINAL_V / (float)CURRENT_LOOP_HZ;
+    uint32_t raw[2] = {ADC_JDR1(ADC1_BASE), ADC_JDR2(ADC1_BASE)};
+    float lim = g_drive.duty_limit;
+    for (size_t k = 0; k < 2u; k++) {
+        float i = current_a(raw[k], g_drive.duty[k]);
+        g_drive.sum_ma[k] += 1000.0f * i;
+        g_drive.sum_duty[k] += g_drive.duty[k];
+        float duty;
+        if (g_drive.current) {
+            float e = (float)g_drive.setpoint[k] * (float)PROTO_CURRENT_UNIT_A - i;
+            float integral = g_drive.integral[k] + ki_ts * e;
+            duty = kp * e + integral;
+            if (duty > lim || duty < -lim) {
+                duty = clampf(duty, lim);
+            } else {
+                g_drive.integral[k] = clampf(integral, lim);
+            }
+        } else {
+            duty = (float)g_drive.setpoint[k] / (float)PROTO_DUTY_MAX;
+        }
+        g_drive.duty[k] = duty;
+    }
+    g_drive.samples++;
+    bridge_set(AZ_INA_PORT, AZ_INA_PIN, AZ_INB_PORT, AZ_INB_PIN, &TIM_CCR1(TIM1_BASE),
+               g_drive.duty[0]);
+    bridge_set(EL_INA_PORT, EL_INA_PIN, EL_INB_PORT, EL_INB_PIN, &TIM_CCR2(TIM1_BASE),
+               g_drive.duty[1]);
 }
 
 /* ------------------------------------------------------------------------------------------ */
@@ -200,7 +283,9 @@ static void encoders_latch(int32_t counts[2])
 }
 
 /* ------------------------------------------------------------------------------------------ */
-/* ADC1: continuous scan of the three channels into g_adc by DMA2 stream 0 (channel 0). */
+/* ADC1: the two CS channels as an injected pair triggered by TIM1 (JDR1, JDR2, interrupt);
+ * the bus divider as the regular channel, converted continuously into g_vbus_raw by DMA2
+ * stream 0 (channel 0), interrupted by the injected pair. */
 
 static void adc_init(void)
 {
@@ -215,32 +300,53 @@ static void adc_init(void)
     for (uint32_t n = 0; n < 1000u && (DMA_SCR(DMA2_BASE, 0u) & DMA_SCR_EN) != 0u; n++) {
     }
     DMA_SPAR(DMA2_BASE, 0u) = (uint32_t)(uintptr_t)&ADC_DR(ADC1_BASE);
-    DMA_SM0AR(DMA2_BASE, 0u) = (uint32_t)(uintptr_t)&g_adc[0];
-    DMA_SNDTR(DMA2_BASE, 0u) = 3u;
+    DMA_SM0AR(DMA2_BASE, 0u) = (uint32_t)(uintptr_t)&g_vbus_raw;
+    DMA_SNDTR(DMA2_BASE, 0u) = 1u;
     DMA_SCR(DMA2_BASE, 0u) = (0u << DMA_SCR_CHSEL_POS) | DMA_SCR_MSIZE_16 | DMA_SCR_PSIZE_16 |
-                             DMA_SCR_MINC | DMA_SCR_CIRC | DMA_SCR_EN;
+                             DMA_SCR_CIRC | DMA_SCR_EN;
 
     ADC_CCR = ADC_CCR_ADCPRE_DIV4; /* 25 MHz at PCLK2 = 100 MHz */
-    ADC_CR1(ADC1_BASE) = ADC_CR1_SCAN;
-    ADC_SMPR2(ADC1_BASE) = (ADC_SMP_144 << (3u * AZ_CS_CHANNEL)) |
-                           (ADC_SMP_144 << (3u * EL_CS_CHANNEL)) |
-                           (ADC_SMP_144 << (3u * VBUS_CHANNEL));
-    ADC_SQR1(ADC1_BASE) = (3u - 1u) << 20; /* three conversions */
-    ADC_SQR3(ADC1_BASE) = AZ_CS_CHANNEL | (EL_CS_CHANNEL << 5) | (VBUS_CHANNEL << 10);
-    ADC_CR2(ADC1_BASE) = ADC_CR2_ADON | ADC_CR2_CONT | ADC_CR2_DMA | ADC_CR2_DDS;
+    ADC_CR1(ADC1_BASE) = ADC_CR1_SCAN | ADC_CR1_JEOCIE;
+    /* 28 cycles for the CS pair (1.6 us each at 25 MHz), 480 for the divider. */
+    ADC_SMPR2(ADC1_BASE) = (ADC_SMP_28 << (3u * AZ_CS_CHANNEL)) |
+                           (ADC_SMP_28 << (3u * EL_CS_CHANNEL)) |
+                           (ADC_SMP_480 << (3u * VBUS_CHANNEL));
+    ADC_SQR1(ADC1_BASE) = 0u; /* one regular conversion */
+    ADC_SQR3(ADC1_BASE) = VBUS_CHANNEL;
+    ADC_JSQR(ADC1_BASE) = ADC_JSQR_JL_2 | (AZ_CS_CHANNEL << ADC_JSQR_JSQ3_POS) |
+                          (EL_CS_CHANNEL << ADC_JSQR_JSQ4_POS);
+    ADC_CR2(ADC1_BASE) = ADC_CR2_ADON | ADC_CR2_CONT | ADC_CR2_DMA | ADC_CR2_DDS |
+                         ADC_CR2_JEXTSEL_TIM1_TRGO | ADC_CR2_JEXTEN_RISING;
     ADC_CR2(ADC1_BASE) |= ADC_CR2_SWSTART;
+    nvic_enable(IRQ_ADC, PRIO_CURRENT);
 }
 
-/* VNH5019 CS is the magnitude of the high-side current; the sign is the direction the
- * bridge drove during the period that just ended (section 2, TELEMETRY.current_ma). */
-static int16_t current_ma(uint16_t raw, int16_t duty)
+static int16_t sat_i16f(float v)
 {
-    float ma = (float)raw * (ADC_VREF_MV / ADC_FULL_SCALE) * (1000.0f / CS_MV_PER_A);
-    if (ma > 32767.0f) {
-        ma = 32767.0f;
+    if (v >= 32767.0f) {
+        return INT16_MAX;
     }
-    int16_t v = (int16_t)(ma + 0.5f);
-    return duty < 0 ? (int16_t)-v : v;
+    if (v <= -32768.0f) {
+        return INT16_MIN;
+    }
+    return (int16_t)(v < 0.0f ? v - 0.5f : v + 0.5f);
+}
+
+/* The period that ended: mean current (mA) and duty (1e-4) over its PWM periods. */
+static void drive_latch(int16_t current_ma[2], int16_t duty[2])
+{
+    uint32_t primask = irq_save();
+    uint32_t n = g_drive.samples;
+    for (size_t k = 0; k < 2u; k++) {
+        float ma = n ? g_drive.sum_ma[k] / (float)n : 0.0f;
+        float d = n ? g_drive.sum_duty[k] / (float)n : g_drive.duty[k];
+        current_ma[k] = sat_i16f(ma);
+        duty[k] = sat_i16f(d * (float)PROTO_DUTY_MAX);
+        g_drive.sum_ma[k] = 0.0f;
+        g_drive.sum_duty[k] = 0.0f;
+    }
+    g_drive.samples = 0u;
+    irq_restore(primask);
 }
 
 static uint16_t supply_mv(uint16_t raw)
@@ -371,13 +477,9 @@ static void period_start(uint32_t t_us)
 {
     app_sample_t s;
     encoders_latch(s.counts);
-    uint16_t az = g_adc[0];
-    uint16_t el = g_adc[1];
-    uint16_t vbus = g_adc[2];
-    s.current_ma[0] = current_ma(az, g_duty_applied[0]);
-    s.current_ma[1] = current_ma(el, g_duty_applied[1]);
+    drive_latch(s.current_ma, s.duty);
     s.supply_measured = VBUS_SENSE != 0;
-    s.supply_mv = VBUS_SENSE != 0 ? supply_mv(vbus) : 0u;
+    s.supply_mv = VBUS_SENSE != 0 ? supply_mv(g_vbus_raw) : 0u;
     bool low[2] = {!gpio_read(AZ_DIAG_PORT, AZ_DIAG_PIN), !gpio_read(EL_DIAG_PORT, EL_DIAG_PIN)};
     s.driver_fault = false;
     for (size_t k = 0; k < 2u; k++) {

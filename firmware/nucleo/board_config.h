@@ -14,7 +14,9 @@
 
 #include "stm32f4_regs.h"
 
-/* Bridges: PWM on TIM1 CH1/CH2 (AF1), direction INA/INB, EN/DIAG as inputs. */
+/* Bridges: PWM on TIM1 CH1/CH2 (AF1), centre-aligned so that every on-time is centred on the
+ * counter's bottom, where TIM1 CH4 (internal, no pin) triggers the ADC's injected current
+ * samples; direction INA/INB, EN/DIAG as inputs. */
 #define PWM_HZ 20000u
 #define AZ_PWM_PORT GPIOA_BASE /* PA8, Arduino D7, TIM1_CH1 */
 #define AZ_PWM_PIN 8u
@@ -83,10 +85,22 @@
 #define LED_PORT GPIOA_BASE
 #define LED_PIN 5u
 
-/* Interrupt priorities (0 highest): the UART must never wait behind the period's work
- * (one byte every 10.9 us at 921600 baud, a single receive register). */
+/* Current loop (COMMAND with CURRENT): a PI on the sensed current at the PWM rate, with its
+ * zero on the motor's electrical pole, R / L, and a 500 Hz crossover; gains in duty
+ * (fraction) per ampere at the nominal 12 V. The armature inductance is not published (the
+ * simulation assumes 1-3 mH, docs/sim.md): 2 mH here; measure it at the first power-up. */
+#define CURRENT_LOOP_HZ PWM_HZ
+#define MOTOR_R_OHM 8.33f
+#define MOTOR_L_H 2.0e-3f
+#define CURRENT_CROSSOVER_HZ 500.0f
+#define SUPPLY_NOMINAL_V 12.0f
+
+/* Interrupt priorities (0 highest): the UART must never wait behind other work (one byte
+ * every 10.9 us at 921600 baud, a single receive register); the current loop runs at the
+ * PWM rate, in a microsecond; the period's work, the longest, comes last. */
 #define PRIO_UART 0u
-#define PRIO_PERIOD 1u
+#define PRIO_CURRENT 1u
+#define PRIO_PERIOD 2u
 
 /* Independent watchdog: LSI (~32 kHz) / 4, reload 400: about 50 ms without a period. */
 #define IWDG_PRESCALER_DIV4 0u

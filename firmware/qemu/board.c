@@ -1,8 +1,10 @@
 /*
  * QEMU build (qemu-system-arm -M netduinoplus2, an STM32F405): the hardware build's
- * application, protocol and watchdog with the encoders, PWM and ADC replaced by the plant
- * model (src/plant_model.c with the constants of src/sim_params.h). INFO variant 1, status
- * SIMULATED; SIM_TRUTH after every TELEMETRY; SIM_RESET accepted while disabled.
+ * application, protocol and watchdog with the encoders, PWM, current loop and ADC replaced
+ * by the plant model (src/plant_model.c with the constants of src/sim_params.h): duties drive
+ * the voltage-mode actuator, currents (COMMAND with CURRENT) an ideal current loop within the
+ * supply voltage, as solartrack_sim.board does. INFO variant 1, status SIMULATED; SIM_TRUTH
+ * after every TELEMETRY; SIM_RESET accepted while disabled.
  *
  * What QEMU 7.2 models and what it does not (checked on this machine):
  * - USART1 at 0x40011000 is the first serial port; transmission is synchronous (TXE always
@@ -105,10 +107,10 @@ void USART1_IRQHandler(void)
     irq_restore(primask);
 }
 
-static void apply_duty(void *ctx, const int16_t duty[2])
+static void apply_duty(void *ctx, const int16_t setpoint[2], bool current)
 {
     (void)ctx;
-    sim_model_apply(&g_model, duty);
+    sim_model_apply(&g_model, setpoint, current);
 }
 
 static void set_period(void *ctx, uint16_t period_us)
@@ -133,7 +135,7 @@ void SysTick_Handler(void)
 
     /* The sample at the period start: counts and currents of the true state at t. */
     app_sample_t s;
-    sim_model_sample(&g_model, s.counts, s.current_ma);
+    sim_model_sample(&g_model, s.counts, s.current_ma, s.duty);
     s.supply_mv = SIM_SUPPLY_MV;
     s.supply_measured = true;
     s.driver_fault = false;
@@ -160,7 +162,8 @@ int main(void)
     g_diag.clock_timeouts = g_clock.timeouts;
     RCC_APB2ENR |= RCC_APB2ENR_USART1;
 
-    sim_model_init(&g_model, SIM_PLANT_P, SIM_ACT_P, SIM_ENC_P);
+    sim_model_init(&g_model, SIM_PLANT_P, SIM_ACT_P, SIM_PLANT_CURRENT_P, SIM_ACT_CURRENT_P,
+                   SIM_ENC_P);
     (void)sim_model_reset(&g_model, 0.0, 0.0);
 
     const app_io_t io = {

@@ -172,7 +172,7 @@ void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t dut
     int16_t duty[2];
     wd_duty_out(&a->wd, duty);
     if (a->io.apply_duty != NULL) {
-        a->io.apply_duty(a->io.ctx, duty);
+        a->io.apply_duty(a->io.ctx, duty, wd_current_out(&a->wd));
     }
     if (duty_out != NULL) {
         duty_out[0] = duty[0];
@@ -187,8 +187,10 @@ void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t dut
     tm.current_ma[0] = sample->current_ma[0];
     tm.current_ma[1] = sample->current_ma[1];
     tm.supply_mv = sample->supply_measured ? sample->supply_mv : 0u;
-    tm.duty[0] = duty[0];
-    tm.duty[1] = duty[1];
+    /* Section 2, TELEMETRY.duty: the duty over the period that ended at this sample, under
+     * which the current was sensed (the board measures it; in current mode the loop's). */
+    tm.duty[0] = sample->duty[0];
+    tm.duty[1] = sample->duty[1];
     tm.status = (uint16_t)(a->wd.status | a->extra_status);
     tm.last_cmd_seq = a->wd.last_cmd_seq;
     tm.rx_bad = (uint16_t)(a->dec.dropped & 0xFFFFu);

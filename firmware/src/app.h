@@ -37,15 +37,16 @@ extern "C" {
 #define APP_RXQ_LEN 128u
 
 /*
- * Board-specific status bit outside docs/protocol.md's table (bits 9-15 are unassigned
+ * Board-specific status bit outside docs/protocol.md's table (bits 10-15 are unassigned
  * there): the hardware build sets it when the PLL did not lock and the MCU runs on the 16 MHz
  * HSI (the UART's baud error is then 2.1 %). Reported to the protocol's owner as a proposal.
  */
-#define APP_ST_CLOCK_FALLBACK 0x0200u
+#define APP_ST_CLOCK_FALLBACK 0x8000u
 
 typedef struct {
     int32_t counts[2];     /* encoder counts, x4, extended to 32 bits */
     int16_t current_ma[2]; /* signed by the bridge's direction */
+    int16_t duty[2];       /* duty on the bridges over the period that ended here, 1e-4 */
     uint16_t supply_mv;    /* 0 if not measured */
     bool supply_measured;
     bool driver_fault;
@@ -55,8 +56,10 @@ typedef struct {
     void *ctx;
     /* Queue a whole frame for sending; all or nothing (false: no room, frame dropped). */
     bool (*tx)(void *ctx, const uint8_t *data, size_t len);
-    /* Put these duties (1e-4) on the bridges for the period that starts now. */
-    void (*apply_duty)(void *ctx, const int16_t duty[2]);
+    /* Drive the bridges for the period that starts now: duties (1e-4), or with current true
+     * currents (0.1 mA) for the board's current loop (docs/protocol.md, "Two drive modes").
+     * Disabled, the setpoints are duties 0: both half-bridges low. */
+    void (*apply_duty)(void *ctx, const int16_t setpoint[2], bool current);
     /* CONFIG changed the control period; takes effect from the next period on. */
     void (*set_period)(void *ctx, uint16_t period_us);
     /* Simulations only (NULL on a real board): put the plant at rest at q. False if the
@@ -91,8 +94,9 @@ void app_boot(app_t *a);
 void app_rx_byte(app_t *a, uint8_t byte, uint32_t t_us);
 /*
  * Period context, at the period start t_us with the sample latched at that instant: handle
- * the frames that arrived up to t_us, run the watchdog tick, apply the duties, send
- * TELEMETRY. duty_out (may be NULL) receives the duties applied.
+ * the frames that arrived up to t_us, run the watchdog tick, apply the setpoints, send
+ * TELEMETRY (its duty is the sample's: the period that ended). duty_out (may be NULL)
+ * receives the setpoints applied.
  */
 void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t duty_out[2]);
 /* Simulations: SIM_TRUTH, sent right after the TELEMETRY of the same t_us. */

@@ -6,6 +6,8 @@
 
 #include <math.h>
 
+#include "protocol.h"
+
 /* ------------------------------------------------------------------------------------------ */
 /* solartrack_sim.plant (Eq. (38)). */
 
@@ -291,18 +293,29 @@ int sim_substeps(const double *plant_p, double dt_s)
     return n > (double)SIM_MAX_SUBSTEPS ? SIM_MAX_SUBSTEPS : (int)n;
 }
 
+static void model_zero_drive(sim_model_t *m)
+{
+    m->current = false;
+    for (int k = 0; k < 2; k++) {
+        m->u[k] = 0.0;
+        m->v[k] = 0.0;
+        m->tau[k] = 0.0;
+        m->tau_applied[k] = 0.0;
+    }
+}
+
 void sim_model_init(sim_model_t *m, const double *plant_p, const double *act_p,
-                    const double *enc_p)
+                    const double *plant_cur_p, const double *act_cur_p, const double *enc_p)
 {
     m->plant_p = plant_p;
     m->act_p = act_p;
+    m->plant_cur_p = plant_cur_p;
+    m->act_cur_p = act_cur_p;
     m->enc_p = enc_p;
     for (int k = 0; k < 4; k++) {
         m->x[k] = 0.0;
     }
-    m->u[0] = m->u[1] = 0.0;
-    m->tau[0] = m->tau[1] = 0.0;
-    m->tau_applied[0] = m->tau_applied[1] = 0.0;
+    model_zero_drive(m);
     m->status = SIM_STATUS_OK;
     m->errors = 0u;
 }
@@ -329,9 +342,7 @@ bool sim_model_reset(sim_model_t *m, double q1, double q2)
     m->x[1] = q2;
     m->x[2] = 0.0;
     m->x[3] = 0.0;
-    m->u[0] = m->u[1] = 0.0;
-    m->tau[0] = m->tau[1] = 0.0;
-    m->tau_applied[0] = m->tau_applied[1] = 0.0;
+    model_zero_drive(m);
     m->status = SIM_STATUS_OK;
     return true;
 }
@@ -355,7 +366,7 @@ static int16_t sat_i16(double v)
     if (!(v == v)) {
         return 0;
     }
-    double r = floor(v + 0.5);
+    double r = rint(v); /* half to even, as Python's round */
     if (r >= 32767.0) {
         return INT16_MAX;
     }
@@ -365,35 +376,51 @@ static int16_t sat_i16(double v)
     return (int16_t)r;
 }
 
-void sim_model_sample(const sim_model_t *m, int32_t counts[2], int16_t current_ma[2])
+void sim_model_sample(const sim_model_t *m, int32_t counts[2], int16_t current_ma[2],
+                      int16_t duty[2])
 {
     double enc[SIM_ENC_N_OUT];
     double noise[2] = {0.0, 0.0};
     double act[SIM_ACT_N_OUT];
     (void)sim_encoder(m->enc_p, &m->x[0], noise, enc);
-    (void)sim_actuator(m->act_p, m->u, &m->x[2], act);
+    (void)sim_actuator(m->current ? m->act_cur_p : m->act_p, m->u, &m->x[2], act);
     for (int k = 0; k < 2; k++) {
         counts[k] = sat_i32(enc[SIM_ENC_OUT_COUNT + k]);
         current_ma[k] = sat_i16(act[SIM_OUT_I + k] * 1000.0);
+        duty[k] = sat_i16(m->v[k] / m->act_p[SIM_A_VS] * 10000.0);
     }
+}
+
+static double joint_torque_per_amp(const double *act_p)
+{
+    return act_p[SIM_A_N] * act_p[SIM_A_ETA] * act_p[SIM_A_KT];
 }
 
 double sim_duty_to_torque(const double *act_p, int16_t duty)
 {
     /* u = d x stall torque, stall = N eta Kt V_s / R (ActuatorConfig.stall_torque_nm), as
      * solartrack_sim.board.VirtualBoard scales it. */
-    double kt_joint = act_p[SIM_A_N] * act_p[SIM_A_ETA] * act_p[SIM_A_KT];
-    double stall = kt_joint * act_p[SIM_A_VS] / act_p[SIM_A_R];
+    double stall = joint_torque_per_amp(act_p) * act_p[SIM_A_VS] / act_p[SIM_A_R];
     return (double)duty * (stall / 10000.0);
 }
 
-void sim_model_apply(sim_model_t *m, const int16_t duty[2])
+double sim_current_to_torque(const double *act_p, int16_t current)
+{
+    return (double)current * (joint_torque_per_amp(act_p) * PROTO_CURRENT_UNIT_A);
+}
+
+void sim_model_apply(sim_model_t *m, const int16_t setpoint[2], bool current)
 {
     double act[SIM_ACT_N_OUT];
-    m->u[0] = sim_duty_to_torque(m->act_p, duty[0]);
-    m->u[1] = sim_duty_to_torque(m->act_p, duty[1]);
-    (void)sim_actuator(m->act_p, m->u, &m->x[2], act);
+    const double *act_p = current ? m->act_cur_p : m->act_p;
+    m->current = current;
     for (int k = 0; k < 2; k++) {
+        m->u[k] = current ? sim_current_to_torque(act_p, setpoint[k])
+                          : sim_duty_to_torque(act_p, setpoint[k]);
+    }
+    (void)sim_actuator(act_p, m->u, &m->x[2], act);
+    for (int k = 0; k < 2; k++) {
+        m->v[k] = act[SIM_OUT_V + k];
         m->tau[k] = act[SIM_OUT_TAU_DRIVE + k];
         m->tau_applied[k] = act[SIM_OUT_TAU + k];
     }
@@ -401,12 +428,13 @@ void sim_model_apply(sim_model_t *m, const int16_t duty[2])
 
 int sim_model_advance(sim_model_t *m, double dt_s)
 {
+    const double *plant_p = m->current ? m->plant_cur_p : m->plant_p;
     double in[4] = {m->tau[0], m->tau[1], 0.0, 0.0};
-    int n = sim_substeps(m->plant_p, dt_s);
+    int n = sim_substeps(plant_p, dt_s);
     double h = dt_s / (double)n;
     int status = SIM_STATUS_OK;
     for (int k = 0; k < n && status == SIM_STATUS_OK; k++) {
-        status = sim_plant_step(m->plant_p, m->x, in, h, m->x);
+        status = sim_plant_step(plant_p, m->x, in, h, m->x);
     }
     m->status = status;
     if (status != SIM_STATUS_OK) {

@@ -102,34 +102,45 @@ int sim_encoder(const double *p, const double *q_true_rad, const double *noise, 
 int sim_substeps(const double *plant_p, double dt_s);
 
 typedef struct {
-    const double *plant_p; /* PlantConfig with the drive's back-EMF (with_back_emf) */
-    const double *act_p;
+    /* The two drives (docs/protocol.md, "Two drive modes"), as solartrack_sim.board has them:
+     * duties through the voltage-mode actuator into the plant with the back-EMF damping, or
+     * currents through the actuator's torque mode (an ideal current loop within the supply
+     * voltage) into the plant without it. */
+    const double *plant_p;     /* PlantConfig with the drive's back-EMF (with_back_emf) */
+    const double *act_p;       /* ActuatorConfig.test_bed(): voltage mode */
+    const double *plant_cur_p; /* PlantConfig alone */
+    const double *act_cur_p;   /* the same actuator in torque mode */
     const double *enc_p;
-    double x[4];     /* true state [rad], [rad/s] */
-    double u[2];     /* torque command of the duties on the bridges [N m] */
-    double tau[2];   /* plant input over the current period (OUT_TAU_DRIVE) [N m] */
-    double tau_applied[2]; /* joint torque at the period start's speed (OUT_TAU) [N m] */
-    int status;      /* last plant status; the state freezes on an error */
-    uint32_t errors; /* periods whose step failed */
+    double x[4];         /* true state [rad], [rad/s] */
+    bool current;        /* the drive of the period running: the current loop */
+    double u[2];         /* its torque command [N m] */
+    double v[2];         /* the motor voltage over it (PWM average) [V] */
+    double tau[2];       /* plant input over it (OUT_TAU_DRIVE) [N m] */
+    double tau_applied[2]; /* joint torque at its start's speed (OUT_TAU) [N m] */
+    int status;          /* last plant status; the state freezes on an error */
+    uint32_t errors;     /* periods whose step failed */
 } sim_model_t;
 
 void sim_model_init(sim_model_t *m, const double *plant_p, const double *act_p,
-                    const double *enc_p);
-/* SIM_RESET: at rest at q. False (nothing changed) if q is not finite or the counts of q do
- * not fit in 32 bits. */
+                    const double *plant_cur_p, const double *act_cur_p, const double *enc_p);
+/* SIM_RESET: at rest at q, duty 0. False (nothing changed) if q is not finite or the counts
+ * of q do not fit in 32 bits. */
 bool sim_model_reset(sim_model_t *m, double q1, double q2);
-/* The sample at the period start: counts (floor(q / quantum)) and the motor currents that
- * flow before the new duties act (the previous period's voltage against the present
- * back-EMF), in mA saturated to int16. */
-void sim_model_sample(const sim_model_t *m, int32_t counts[2], int16_t current_ma[2]);
-/* Duty (1e-4 of the supply) -> the torque command whose calibrated voltage is duty * Vs
- * (actuator.py: "the command is the torque at standstill", u = d V_s N eta Kt / R), then
- * the actuator's voltage branch with its limits -> the plant's input for the period
- * (OUT_TAU_DRIVE; the back-EMF damping is in the plant) and the torque SIM_TRUTH reports
- * (OUT_TAU, as the virtual board does). */
-void sim_model_apply(sim_model_t *m, const int16_t duty[2]);
+/* The sample at the period start: counts (floor(q / quantum)), the motor currents that flow
+ * before the new setpoints act (the period's drive against the present back-EMF), in mA, and
+ * the duty of the period that ended (its voltage over the supply), in 1e-4; rounded half to
+ * even and saturated to int16 (as Python's round). */
+void sim_model_sample(const sim_model_t *m, int32_t counts[2], int16_t current_ma[2],
+                      int16_t duty[2]);
+/* Setpoints for the period that starts now. Duties (1e-4): the torque command whose
+ * calibrated voltage is duty x V_s, u = d x stall torque (actuator.py: "the command is the
+ * torque at standstill"), through the voltage branch with its limits. Currents (0.1 mA):
+ * u = N eta Kt x setpoint x 1e-4 A through the torque branch. Gives the plant's input
+ * (OUT_TAU_DRIVE) and the torque SIM_TRUTH reports (OUT_TAU, as the virtual board does). */
+void sim_model_apply(sim_model_t *m, const int16_t setpoint[2], bool current);
 double sim_duty_to_torque(const double *act_p, int16_t duty);
-/* Integrate over dt_s with the input held; returns the plant status. */
+double sim_current_to_torque(const double *act_p, int16_t current);
+/* Integrate over dt_s with the input held (the drive's plant, sim_substeps steps). */
 int sim_model_advance(sim_model_t *m, double dt_s);
 
 #ifdef __cplusplus

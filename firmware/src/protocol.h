@@ -53,9 +53,13 @@ enum proto_type {
 #define PROTO_SIM_TRUTH_LEN 28u
 #define PROTO_SIM_RESET_LEN 8u
 
-/* Section 2, COMMAND.flags. */
+/* Section 2, COMMAND.flags: ENABLE, CLEAR_FAULTS and CURRENT (setpoints are motor currents
+ * in 0.1 mA instead of duties in 1e-4; both in [-10000, 10000]). */
 #define PROTO_FLAG_ENABLE 0x01u
 #define PROTO_FLAG_CLEAR_FAULTS 0x02u
+#define PROTO_FLAG_CURRENT 0x04u
+#define PROTO_FLAGS_KNOWN (PROTO_FLAG_ENABLE | PROTO_FLAG_CLEAR_FAULTS | PROTO_FLAG_CURRENT)
+#define PROTO_CURRENT_UNIT_A 1.0e-4 /* a CURRENT setpoint's unit, 0.1 mA */
 
 /* Section 2, status flags (TELEMETRY.status). */
 #define PROTO_ST_ENABLED 0x0001u
@@ -67,6 +71,7 @@ enum proto_type {
 #define PROTO_ST_RESET 0x0040u
 #define PROTO_ST_CMD_REJECTED 0x0080u
 #define PROTO_ST_SIMULATED 0x0100u
+#define PROTO_ST_CURRENT_MODE 0x0200u
 #define PROTO_ST_FAULTS (PROTO_ST_WATCHDOG | PROTO_ST_OVERCURRENT | PROTO_ST_DRIVER_FAULT)
 
 /* Section 2, CONFIG_ACK.result and .field. */
@@ -94,7 +99,7 @@ typedef struct {
 #define PROTO_WATCHDOG_MS_MAX 1000u
 #define PROTO_DUTY_LIMIT_MAX 10000u
 #define PROTO_CURRENT_LIMIT_MAX 30000u
-#define PROTO_DUTY_MAX 10000
+#define PROTO_DUTY_MAX 10000 /* setpoint range, duty 1e-4 or current 0.1 mA */
 #define PROTO_CONFIG_FIELDS 4u
 
 typedef struct {
@@ -110,7 +115,7 @@ typedef struct {
 
 typedef struct {
     uint8_t flags;
-    int16_t duty[2];
+    int16_t duty[2]; /* setpoints: duties, or with PROTO_FLAG_CURRENT currents */
 } proto_command_t;
 
 typedef struct {

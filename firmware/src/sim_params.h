@@ -16,6 +16,7 @@
 
 #define SIM_CASE "test_bed"
 
+/* Duties: the voltage-mode drive and the plant with its back-EMF damping. */
 static const double SIM_PLANT_P[12] = {
     0x1.3f76e36138d50p-8, /* A = 0.0048746399999999995 */
     0x1.4f8b588e368f1p-15, /* IX2 = 4e-05 */
@@ -33,6 +34,37 @@ static const double SIM_PLANT_P[12] = {
 
 static const double SIM_ACT_P[12] = {
     0x1.0000000000000p+0, /* MODE = 1.0 */
+    0x1.8000000000000p+3, /* VS = 12.0 */
+    0x1.1600000000000p+7, /* N = 139.0 */
+    0x1.75c28f5c28f5cp-1, /* ETA = 0.73 */
+    0x1.64466d0f12818p-5, /* KT = 0.04349061298906082 */
+    0x1.0aaaaaaaaaaabp+3, /* R = 8.333333333333334 */
+    0x1.f619b90ea9e6fp+0, /* TAU_LIM = 1.96133 */
+    INFINITY, /* I_LIM = inf */
+    0x1.26e978d4fdf3bp-5, /* RB = 0.036 */
+    0x1.47ae147ae147bp-8, /* IQ = 0.005 */
+    0.0, /* P_OVERHEAD = 0.0 */
+    0.0, /* REGEN = 0.0 */
+};
+
+/* Currents: the current loop (torque mode) and the plant without the damping. */
+static const double SIM_PLANT_CURRENT_P[12] = {
+    0x1.3f76e36138d50p-8, /* A = 0.0048746399999999995 */
+    0x1.4f8b588e368f1p-15, /* IX2 = 4e-05 */
+    0x1.3ce2089e34330p-7, /* C0 = 0.009670499999999999 */
+    0x1.fb16e219bb120p-7, /* D22 = 0.015475139999999998 */
+    0x1.bf9ff34fee54dp-2, /* MGL = 0.43713359999999996 */
+    0x1.0000000000000p+1, /* SIGMA = 2.0 */
+    0.0, /* LEVEL = 0.0 */
+    0x1.009aaedd63defp-4, /* B1 = 0.06264751726688876 */
+    0x1.009aaedd63defp-4, /* B2 = 0.06264751726688876 */
+    0x1.ef38eea1c01f9p-4, /* FC1 = 0.12090390410958908 */
+    0x1.ef38eea1c01f9p-4, /* FC2 = 0.12090390410958908 */
+    0x1.9ce5c218b7b74p+2, /* RATE_MAX = 6.451523327005692 */
+};
+
+static const double SIM_ACT_CURRENT_P[12] = {
+    0.0, /* MODE = 0.0 */
     0x1.8000000000000p+3, /* VS = 12.0 */
     0x1.1600000000000p+7, /* N = 139.0 */
     0x1.75c28f5c28f5cp-1, /* ETA = 0.73 */

@@ -47,26 +47,32 @@ static int16_t clamp_duty(int16_t duty, uint16_t limit)
 
 void wd_command(wd_state_t *s, uint32_t t_us, uint16_t seq, const proto_command_t *cmd)
 {
-    /* Step 1: a duty outside [-10000, 10000] or an unknown flag bit: CMD_REJECTED, nothing
-     * else changes and the watchdog is not fed. */
-    const uint8_t known = (uint8_t)(PROTO_FLAG_ENABLE | PROTO_FLAG_CLEAR_FAULTS);
-    if ((cmd->flags & (uint8_t)~known) != 0u || cmd->duty[0] > PROTO_DUTY_MAX ||
+    /* Step 1: a setpoint outside [-10000, 10000] or an unknown flag bit: CMD_REJECTED,
+     * nothing else changes and the watchdog is not fed. */
+    if ((cmd->flags & (uint8_t)~PROTO_FLAGS_KNOWN) != 0u || cmd->duty[0] > PROTO_DUTY_MAX ||
         cmd->duty[0] < -PROTO_DUTY_MAX || cmd->duty[1] > PROTO_DUTY_MAX ||
         cmd->duty[1] < -PROTO_DUTY_MAX) {
         s->status |= PROTO_ST_CMD_REJECTED;
         return;
     }
 
-    /* Step 2: accepted. CLEAR_FAULTS clears the latched faults and RESET. */
+    /* Step 2: accepted. CLEAR_FAULTS clears the latched faults and RESET; CURRENT_MODE
+     * follows every accepted command's CURRENT bit. */
+    bool current = (cmd->flags & PROTO_FLAG_CURRENT) != 0u;
     s->last_cmd_seq = seq;
     s->last_cmd_us = t_us;
-    s->status = (uint16_t)(s->status & ~(PROTO_ST_NO_COMMAND | PROTO_ST_CMD_REJECTED));
+    s->status = (uint16_t)(s->status & ~(PROTO_ST_NO_COMMAND | PROTO_ST_CMD_REJECTED |
+                                          PROTO_ST_CURRENT_MODE));
+    if (current) {
+        s->status |= PROTO_ST_CURRENT_MODE;
+    }
     if ((cmd->flags & PROTO_FLAG_CLEAR_FAULTS) != 0u) {
         s->status = (uint16_t)(s->status & ~(PROTO_ST_FAULTS | PROTO_ST_RESET));
     }
 
-    /* Step 3: ENABLE with a latched fault is refused; else the clamped duties become
-     * current. Without ENABLE the board is disabled with zero duties. */
+    /* Step 3: ENABLE with a latched fault is refused; else the setpoints become current,
+     * duties clamped to +-duty_limit, currents as given (the loop's duty is bounded by
+     * duty_limit instead). Without ENABLE the board is disabled with zero setpoints. */
     if ((cmd->flags & PROTO_FLAG_ENABLE) == 0u) {
         disable(s);
         return;
@@ -77,8 +83,13 @@ void wd_command(wd_state_t *s, uint32_t t_us, uint16_t seq, const proto_command_
         return;
     }
     s->status |= PROTO_ST_ENABLED;
-    s->duty[0] = clamp_duty(cmd->duty[0], s->config.duty_limit);
-    s->duty[1] = clamp_duty(cmd->duty[1], s->config.duty_limit);
+    if (current) {
+        s->duty[0] = cmd->duty[0];
+        s->duty[1] = cmd->duty[1];
+    } else {
+        s->duty[0] = clamp_duty(cmd->duty[0], s->config.duty_limit);
+        s->duty[1] = clamp_duty(cmd->duty[1], s->config.duty_limit);
+    }
 }
 
 bool wd_config_valid(const proto_config_t *c, uint8_t *field)
@@ -172,9 +183,19 @@ bool wd_sim_reset(wd_state_t *s)
     return true;
 }
 
+static bool driving(const wd_state_t *s)
+{
+    return (s->status & PROTO_ST_ENABLED) != 0u && (s->status & PROTO_ST_SUPPLY_LOW) == 0u;
+}
+
 void wd_duty_out(const wd_state_t *s, int16_t out[2])
 {
-    bool on = (s->status & PROTO_ST_ENABLED) != 0u && (s->status & PROTO_ST_SUPPLY_LOW) == 0u;
+    bool on = driving(s);
     out[0] = on ? s->duty[0] : 0;
     out[1] = on ? s->duty[1] : 0;
+}
+
+bool wd_current_out(const wd_state_t *s)
+{
+    return driving(s) && (s->status & PROTO_ST_CURRENT_MODE) != 0u;
 }

@@ -24,7 +24,8 @@ extern "C" {
 typedef struct {
     proto_config_t config; /* in effect (section 2, CONFIG) */
     uint16_t status;       /* section 2, status flags (TELEMETRY.status) */
-    int16_t duty[2];       /* the current duties, clamped; 0 unless ENABLED */
+    int16_t duty[2];       /* the current setpoints (duties clamped, or currents); 0 unless
+                              ENABLED */
     uint16_t last_cmd_seq; /* meaningless while NO_COMMAND */
     uint32_t last_cmd_us;  /* time of the last accepted COMMAND (the watchdog's feed) */
 } wd_state_t;
@@ -65,8 +66,11 @@ void wd_tick(wd_state_t *s, uint32_t t_us, const wd_inputs_t *in);
  */
 bool wd_sim_reset(wd_state_t *s);
 
-/* The duties on the bridges now: the current duties, 0 while SUPPLY_LOW or disabled. */
+/* The setpoints for the bridges now: the current ones, 0 while SUPPLY_LOW or disabled. */
 void wd_duty_out(const wd_state_t *s, int16_t out[2]);
+/* Whether the setpoints of wd_duty_out are currents: enabled with CURRENT_MODE and supplied.
+ * Otherwise they are duties (0 when disabled: both half-bridges low, never "0 A"). */
+bool wd_current_out(const wd_state_t *s);
 
 #ifdef __cplusplus
 }

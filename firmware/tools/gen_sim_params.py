@@ -5,10 +5,12 @@ Write firmware/src/sim_params.h, the QEMU build's plant constants, from the Pyth
 One source of truth: the constants are the packed parameter arrays of
 ``solartrack_sim.cases.plant_setup(case, 'encoder', drive='voltage')`` (the plant with the
 back-EMF damping ``actuator.with_back_emf`` adds, the test bed's voltage-mode actuator, the
-encoders), written as C99 hexadecimal floating constants so that the C plant sees exactly the
-doubles Python packs. The header is committed; ``--check`` (run by the tests) fails when it no
-longer matches the configuration. ``--case`` with ``--output`` writes another case's header
-(``make qemu SIM_CASE=undisturbed`` builds such an image).
+encoders) and, for COMMANDs with CURRENT, the pair solartrack_sim.board drives then (the
+actuator in torque mode, the plant without the damping), written as C99 hexadecimal
+floating constants so that the C plant sees exactly the doubles Python packs. The header is
+committed; ``--check`` (run by the tests) fails when it no longer matches the configuration.
+``--case`` with ``--output`` writes another case's header (``make qemu SIM_CASE=undisturbed``
+builds such an image).
 
 The default case is 'test_bed': PlantConfig.test_bed() behind ActuatorConfig.test_bed(), one
 RK4 step per control period (its bound is 8.3 ms), without the case's wind (the board has no
@@ -61,9 +63,16 @@ def array(name, values, names):
 
 def render(case=CASE):
     """Build the header's text from the Python configuration."""
+    import dataclasses
+
     from solartrack_sim import actuator, cases, encoder, plant
     setup = cases.plant_setup(case, 'encoder', drive='voltage')
-    arrays = setup.arrays
+    arrays = dict(setup.arrays)
+    # The current loop's drive, as solartrack_sim.board.VirtualBoard builds it: the actuator in
+    # torque mode (an ideal current source within the supply voltage) and the plant without
+    # the back-EMF damping.
+    arrays['act_cur_p'] = dataclasses.replace(setup.actuator_config, mode='torque').params()
+    arrays['plant_cur_p'] = setup.plant_config.params()
     if len(arrays['plant_p']) != len(PLANT_NAMES) or len(arrays['act_p']) != len(ACT_NAMES) \
             or len(arrays['enc_p']) != len(ENC_NAMES):
         raise SystemExit('gen_sim_params: the Python parameter layouts changed; update '
@@ -93,8 +102,12 @@ def render(case=CASE):
         f'#define SIM_CASE "{case}"',
         '',
     ]
+    lines += ['/* Duties: the voltage-mode drive and the plant with its back-EMF damping. */']
     lines += array('SIM_PLANT_P', arrays['plant_p'], PLANT_NAMES) + ['']
     lines += array('SIM_ACT_P', arrays['act_p'], ACT_NAMES) + ['']
+    lines += ['/* Currents: the current loop (torque mode) and the plant without the damping. */']
+    lines += array('SIM_PLANT_CURRENT_P', arrays['plant_cur_p'], PLANT_NAMES) + ['']
+    lines += array('SIM_ACT_CURRENT_P', arrays['act_cur_p'], ACT_NAMES) + ['']
     lines += array('SIM_ENC_P', arrays['enc_p'], ENC_NAMES) + ['']
     lines += ['#endif /* SOLARTRACK_SIM_PARAMS_H */', '']
     return '\n'.join(lines)

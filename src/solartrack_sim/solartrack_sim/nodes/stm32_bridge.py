@@ -95,7 +95,7 @@ PARAMS = [
           read_only=True, low=1e-3, high=1e3),
     Param('drive', 'current', "current: the board's current loop applies the commanded "
           'torque (COMMAND with CURRENT); duty: PWM duties from the motor model (a board '
-          'without current loop, as the paper\'s test bed). docs/hardware.md.', read_only=True,
+          "without current loop, as the paper's test bed). docs/hardware.md.", read_only=True,
           choices=('current', 'duty')),
     Param('back_emf_compensation', False, "Add the measured speed's back-EMF to the duty "
           "(off by default: on the paper's mount it made the azimuth oscillate, "
@@ -701,7 +701,7 @@ class Stm32BridgeNode(Node):
                 and not self.clear_pending and not self.encoder_fault):
             self.clear_pending = True
             self.recoveries += 1
-            self.problems.report('watchdog_recovered', 'the board\'s watchdog tripped and its '
+            self.problems.report('watchdog_recovered', "the board's watchdog tripped and its "
                                  'frames flow: clearing it with the next command')
 
     def on_clear_faults(self, request, response):
