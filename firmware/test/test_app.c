@@ -19,6 +19,7 @@ typedef struct {
     size_t n;
     bool full; /* refuse every frame */
     int16_t applied[2];
+    bool applied_current;
     int applies;
     uint16_t period;
     int periods_set;
@@ -38,11 +39,12 @@ static bool mock_tx(void *ctx, const uint8_t *data, size_t len)
     return true;
 }
 
-static void mock_apply(void *ctx, const int16_t duty[2])
+static void mock_apply(void *ctx, const int16_t duty[2], bool current)
 {
     mock_t *m = ctx;
     m->applied[0] = duty[0];
     m->applied[1] = duty[1];
+    m->applied_current = current;
     m->applies++;
 }
 
@@ -249,9 +251,9 @@ static void test_requests(void)
     CHECK(out.n == 2u && proto_unpack_telemetry(out.frames[0].body, 28, &t1) &&
               proto_unpack_telemetry(out.frames[1].body, 28, &t2),
           "two telemetry frames");
-    CHECK(t1.status == PROTO_ST_ENABLED && t1.duty[0] == 1234 && t1.last_cmd_seq == 5u,
-          "enabled at 6001: 0x%04x", t1.status);
-    CHECK(t2.status == PROTO_ST_WATCHDOG && t2.duty[0] == 0, "watchdog at 6002: 0x%04x",
+    CHECK(t1.status == PROTO_ST_ENABLED && t1.last_cmd_seq == 5u, "enabled at 6001: 0x%04x",
+          t1.status);
+    CHECK(t2.status == PROTO_ST_WATCHDOG && m.applied[0] == 0, "watchdog at 6002: 0x%04x",
           t2.status);
 
     begin_case("bad crc: counted, nothing applied");
@@ -271,10 +273,36 @@ static void test_requests(void)
     sent_frames(&m, mark, &out);
     proto_telemetry_t t;
     CHECK(out.n == 1u && proto_unpack_telemetry(out.frames[0].body, 28, &t) && t.rx_bad == 1u &&
-              (t.status & PROTO_ST_ENABLED) == 0u && t.duty[0] == 0 &&
+              (t.status & PROTO_ST_ENABLED) == 0u && m.applied[0] == 0 &&
               (t.status & PROTO_ST_NO_COMMAND) != 0u,
           "rx_bad 1, not enabled");
     CHECK(a.dec.drops[PROTO_DROP_CRC] == 1u, "a crc drop");
+}
+
+static void test_current_mode(void)
+{
+    app_t a;
+    mock_t m;
+    app_sample_t s = rest_sample();
+
+    begin_case("current mode: currents unclamped, duty mode on disable");
+    setup(&a, &m, PROTO_VARIANT_HARDWARE, false);
+    a.wd.config.duty_limit = 2000;
+    send_command(&a, 1, PROTO_FLAG_ENABLE | PROTO_FLAG_CLEAR_FAULTS | PROTO_FLAG_CURRENT, 6800,
+                 -9000, 100);
+    app_period(&a, 1000, &s, NULL);
+    CHECK(m.applied_current && m.applied[0] == 6800 && m.applied[1] == -9000,
+          "currents as given");
+    CHECK((a.wd.status & PROTO_ST_CURRENT_MODE) != 0u, "CURRENT_MODE");
+    send_command(&a, 2, PROTO_FLAG_CURRENT, 100, 100, 1100);
+    app_period(&a, 2000, &s, NULL);
+    CHECK(!m.applied_current && m.applied[0] == 0 && m.applied[1] == 0,
+          "disabled: duty 0 (brake), not 0 A");
+    CHECK((a.wd.status & PROTO_ST_CURRENT_MODE) != 0u, "CURRENT_MODE follows the command");
+    send_command(&a, 3, PROTO_FLAG_ENABLE, 3000, 3000, 2100);
+    app_period(&a, 3000, &s, NULL);
+    CHECK(!m.applied_current && m.applied[0] == 2000, "duties clamped again");
+    CHECK((a.wd.status & PROTO_ST_CURRENT_MODE) == 0u, "CURRENT_MODE cleared");
 }
 
 static void test_sim_reset(void)
@@ -383,6 +411,8 @@ static void test_scenarios_through_app(void)
             }
             app_sample_t s;
             memset(&s, 0, sizeof s);
+            s.duty[0] = (int16_t)(i * 7);
+            s.duty[1] = (int16_t)-(int)(i * 3);
             s.current_ma[0] = e->current_ma[0];
             s.current_ma[1] = e->current_ma[1];
             s.supply_measured = e->has_supply != 0;
@@ -399,15 +429,21 @@ static void test_scenarios_through_app(void)
             }
             proto_telemetry_t t;
             proto_unpack_telemetry(out.frames[out.n - 1u].body, 28, &t);
-            CHECK(t.t_us == e->t_us && t.status == e->expect_status &&
-                      t.duty[0] == e->expect_duty[0] && t.duty[1] == e->expect_duty[1],
-                  "event %zu (tick at %u): status 0x%04x duty %d %d, expected 0x%04x %d %d", i,
-                  (unsigned)e->t_us, t.status, t.duty[0], t.duty[1], e->expect_status,
-                  e->expect_duty[0], e->expect_duty[1]);
+            CHECK(t.t_us == e->t_us && t.status == e->expect_status,
+                  "event %zu (tick at %u): status 0x%04x, expected 0x%04x", i,
+                  (unsigned)e->t_us, t.status, e->expect_status);
+            /* The duty TELEMETRY reports is the board's measurement of the period that
+             * ended (the sample's); the setpoints go to the bridges. */
+            CHECK(t.duty[0] == s.duty[0] && t.duty[1] == s.duty[1], "event %zu: duty", i);
             CHECK(!e->has_last || t.last_cmd_seq == e->expect_last, "event %zu: last %u", i,
                   t.last_cmd_seq);
             CHECK(m.applied[0] == e->expect_duty[0] && m.applied[1] == e->expect_duty[1],
-                  "event %zu: bridges", i);
+                  "event %zu: bridges %d %d, expected %d %d", i, m.applied[0], m.applied[1],
+                  e->expect_duty[0], e->expect_duty[1]);
+            bool current = (e->expect_status & PROTO_ST_CURRENT_MODE) != 0u &&
+                           (e->expect_status & PROTO_ST_ENABLED) != 0u &&
+                           (e->expect_status & PROTO_ST_SUPPLY_LOW) == 0u;
+            CHECK(m.applied_current == current, "event %zu: drive mode", i);
             /* Every CONFIG since the last tick was answered, in order, before it. */
             CHECK(out.n == n_pending + 1u, "event %zu: %zu replies for %zu CONFIG", i,
                   out.n - 1u, n_pending);
@@ -433,6 +469,7 @@ int main(void)
 {
     test_vectors_out();
     test_requests();
+    test_current_mode();
     test_sim_reset();
     test_limits();
     test_scenarios_through_app();

@@ -422,9 +422,10 @@ static bool tx_sink(void *ctx, const uint8_t *data, size_t len)
     return true;
 }
 
-static void apply_sink(void *ctx, const int16_t duty[2])
+static void apply_sink(void *ctx, const int16_t duty[2], bool current)
 {
     (void)ctx;
+    (void)current;
     CHECK(duty[0] >= -10000 && duty[0] <= 10000 && duty[1] >= -10000 && duty[1] <= 10000,
           "duties %d %d", duty[0], duty[1]);
 }

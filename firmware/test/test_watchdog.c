@@ -71,6 +71,11 @@ static void run(const vec_scenario_t *sc, bool simulated)
             continue;
         }
         wd_duty_out(&s, duty);
+        bool current = wd_current_out(&s);
+        CHECK(current == ((e->expect_status & PROTO_ST_CURRENT_MODE) != 0u &&
+                          (e->expect_status & PROTO_ST_ENABLED) != 0u &&
+                          (e->expect_status & PROTO_ST_SUPPLY_LOW) == 0u),
+              "event %zu: drive mode", i);
         uint16_t expect_status = (uint16_t)(e->expect_status | extra);
         CHECK(s.status == expect_status, "event %zu (%s at %u): status 0x%04x, expected 0x%04x",
               i, e->kind == EV_TICK ? "tick" : "command", (unsigned)e->t_us, s.status,

@@ -4,11 +4,13 @@ Compare the QEMU build's C plant model (firmware/src/plant_model.c) with the Pyt
 The C code is built for the host as libsolartrack_plant.so (-O2, no fused multiply-adds) and
 called through ctypes with the very parameter arrays the Python configurations pack:
 plant_step_kernel, actuator_kernel and encoder_kernel for random states and inputs, and the
-board's period sequence (sample, duty -> torque, RK4 sub-steps) against the same sequence
-composed from the Python kernels. Tolerance: 1e-12 relative (observed: identical bits).
+board's period sequence (sample, setpoint -> torque in both drive modes, RK4 sub-steps)
+against the same sequence composed from the Python kernels. Tolerance: 1e-12 relative
+(observed: identical bits).
 """
 
 import ctypes
+import dataclasses
 import math
 import os
 
@@ -22,6 +24,7 @@ from solartrack_sim import plant as sp
 RTOL = 1e-12
 DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 INT16_P = ctypes.POINTER(ctypes.c_int16)
+UINT8_P = ctypes.POINTER(ctypes.c_uint8)
 
 
 @pytest.fixture(scope='module')
@@ -37,9 +40,11 @@ def lib(host_build):
     library.sim_substeps.restype = ctypes.c_int
     library.sim_duty_to_torque.argtypes = [DOUBLE_P, ctypes.c_int16]
     library.sim_duty_to_torque.restype = ctypes.c_double
-    library.st_board_run.argtypes = [DOUBLE_P, DOUBLE_P, DOUBLE_P, ctypes.c_double,
-                                     ctypes.c_double, INT16_P, ctypes.c_int, ctypes.c_double,
-                                     DOUBLE_P]
+    library.sim_current_to_torque.argtypes = [DOUBLE_P, ctypes.c_int16]
+    library.sim_current_to_torque.restype = ctypes.c_double
+    library.st_board_run.argtypes = [DOUBLE_P, DOUBLE_P, DOUBLE_P, DOUBLE_P, DOUBLE_P,
+                                     ctypes.c_double, ctypes.c_double, INT16_P, UINT8_P,
+                                     ctypes.c_int, ctypes.c_double, DOUBLE_P]
     library.st_board_run.restype = ctypes.c_int
     library.st_trace_columns.restype = ctypes.c_int
     return library
@@ -155,31 +160,42 @@ def test_actuator_and_encoder_match_the_kernels(lib):
     print(f'\nactuator and encoder: 6000 random calls, worst relative difference {worst:.3g}')
 
 
-def python_board_run(setup, q0, duties, dt_s):
+def drives(setup):
+    """Return the two drives (actuator, plant parameters) as solartrack_sim.board has them."""
+    torque = dataclasses.replace(setup.actuator_config, mode='torque')
+    return {False: (setup.arrays['act_p'], setup.arrays['plant_p']),
+            True: (f64(torque.params()), f64(setup.plant_config.params()))}
+
+
+def python_board_run(setup, q0, setpoints, modes, dt_s):
     """Run the board's period sequence with the Python kernels, written out independently."""
-    plant_p = setup.arrays['plant_p']
-    act_p = setup.arrays['act_p']
     enc_p = setup.arrays['enc_p']
-    scale = setup.actuator_config.stall_torque_nm / 10000.0
-    max_dt = sa.with_back_emf(setup.plant_config, setup.actuator_config).max_stable_dt_s()
-    substeps = max(1, math.ceil(dt_s / (0.5 * max_dt)))
+    duty_scale = setup.actuator_config.stall_torque_nm / 10000.0
+    current_scale = setup.actuator_config.joint_torque_per_amp_nm_a * 1e-4
+    supply_v = setup.actuator_config.supply_voltage_v
     x = f64([q0[0], q0[1], 0.0, 0.0])
-    u_prev = f64([0.0, 0.0])
+    u_prev, v_prev, mode_prev = f64([0.0, 0.0]), [0.0, 0.0], False
     enc_out, act_out = np.empty(se.N_OUT), np.empty(sa.N_OUT)
     rows = []
-    for d0, d1 in duties:
+    for (s0, s1), mode in zip(setpoints, modes):
         se.encoder_kernel(enc_p, x[0:2].copy(), f64([0.0, 0.0]), enc_out)
-        sa.actuator_kernel(act_p, u_prev, x[2:4].copy(), act_out)
-        current = [math.floor(1000.0 * act_out[sa.OUT_I + k] + 0.5) for k in range(2)]
+        sa.actuator_kernel(drives(setup)[mode_prev][0], u_prev, x[2:4].copy(), act_out)
+        current = [round(1000.0 * act_out[sa.OUT_I + k]) for k in range(2)]
+        duty = [round(v_prev[k] / supply_v * 10000.0) for k in range(2)]
         row = [*x, enc_out[se.OUT_COUNT], enc_out[se.OUT_COUNT + 1], *current]
-        u = f64([d0 * scale, d1 * scale])
+        act_p, plant_p = drives(setup)[bool(mode)]
+        scale = current_scale if mode else duty_scale
+        u = f64([s0 * scale, s1 * scale])
         sa.actuator_kernel(act_p, u, x[2:4].copy(), act_out)
+        max_dt = 2.785 / plant_p[sp.P_RATE_MAX] if plant_p[sp.P_RATE_MAX] > 0 else math.inf
+        substeps = max(1, math.ceil(dt_s / (0.5 * max_dt)))
         row += [act_out[sa.OUT_TAU_DRIVE], act_out[sa.OUT_TAU_DRIVE + 1],
-                act_out[sa.OUT_TAU], act_out[sa.OUT_TAU + 1], substeps]
+                act_out[sa.OUT_TAU], act_out[sa.OUT_TAU + 1], substeps, *duty]
         plant_in = f64([act_out[sa.OUT_TAU_DRIVE], act_out[sa.OUT_TAU_DRIVE + 1], 0.0, 0.0])
         for _ in range(substeps):
             assert sp.plant_step_kernel(plant_p, x, plant_in, dt_s / substeps, x) == 0
-        u_prev = u
+        u_prev, mode_prev = u, bool(mode)
+        v_prev = [act_out[sa.OUT_V], act_out[sa.OUT_V + 1]]
         rows.append(row)
     return np.array(rows)
 
@@ -190,33 +206,44 @@ def test_board_sequence_matches_the_python_kernels(lib, case, period_us):
     setup = setups()[case]
     rng = np.random.default_rng(period_us)
     n = 400 if period_us < 10000 or case == 'test_bed' else 60
-    duties = rng.integers(-10000, 10001, size=(n, 2)).astype(np.int16)
-    duties[: n // 4] = 0
-    duties[n // 2: n // 2 + 20] = [[3000, -3000]]
+    setpoints = rng.integers(-10000, 10001, size=(n, 2)).astype(np.int16)
+    setpoints[: n // 4] = 0
+    setpoints[n // 2: n // 2 + 20] = [[3000, -3000]]
+    modes = np.zeros(n, dtype=np.uint8)
+    modes[n // 3: 2 * n // 3] = 1        # a stretch in current mode, switching in and out
+    modes[n - 10:] = rng.integers(0, 2, 10)
+    # Currents of a few tens of mA: a full 1 A on the paper's undamped mount (d11 down to
+    # 5e-5 kg m^2) spins it up past anything RK4 integrates at 10 ms.
+    setpoints[modes == 1] //= 30
     dt_s = period_us * 1e-6
     columns = lib.st_trace_columns()
     trace = np.zeros((n, columns))
     q0 = (0.3, 0.6)
-    status = lib.st_board_run(ptr(f64(setup.arrays['plant_p'])), ptr(f64(setup.arrays['act_p'])),
-                              ptr(f64(setup.arrays['enc_p'])), q0[0], q0[1],
-                              np.ascontiguousarray(duties).ctypes.data_as(INT16_P), n, dt_s,
-                              ptr(trace))
+    (act_p, plant_p), (act_cur_p, plant_cur_p) = drives(setup)[False], drives(setup)[True]
+    status = lib.st_board_run(ptr(f64(plant_p)), ptr(f64(act_p)), ptr(plant_cur_p),
+                              ptr(act_cur_p), ptr(f64(setup.arrays['enc_p'])), q0[0], q0[1],
+                              np.ascontiguousarray(setpoints).ctypes.data_as(INT16_P),
+                              modes.ctypes.data_as(UINT8_P), n, dt_s, ptr(trace))
     assert status == 0
-    expected = python_board_run(setup, q0, duties.tolist(), dt_s)
-    np.testing.assert_array_equal(trace[:, 4:8], expected[:, 4:8])   # counts and mA exactly
-    np.testing.assert_array_equal(trace[:, 12], expected[:, 12])     # substeps
+    expected = python_board_run(setup, q0, setpoints.tolist(), modes.tolist(), dt_s)
+    exact = [4, 5, 6, 7, 12, 13, 14]     # counts, mA, substeps, duty: integers, exactly
+    np.testing.assert_array_equal(trace[:, exact], expected[:, exact])
     worst = assert_close(trace[:, [0, 1, 2, 3, 8, 9, 10, 11]],
                          expected[:, [0, 1, 2, 3, 8, 9, 10, 11]], f'{case} at {period_us} us')
     assert np.ptp(trace[:, 0]) > 1e-4, 'the azimuth did not move'
     print(f'\nboard sequence {case} at {period_us} us: {n} periods, '
-          f'{int(trace[0, 12])} RK4 steps each, worst relative difference {worst:.3g}')
+          f'{int(trace[0, 12])} RK4 steps a period in duty mode, worst relative difference '
+          f'{worst:.3g}')
 
 
-def test_duty_to_torque_is_the_virtual_boards_scale(lib):
-    act_p = f64(sa.ActuatorConfig.test_bed().params())
-    stall = sa.ActuatorConfig.test_bed().stall_torque_nm
-    for duty in (-10000, -1, 0, 1, 2500, 10000):
-        assert lib.sim_duty_to_torque(ptr(act_p), duty) == duty * (stall / 10000.0)
+def test_setpoint_to_torque_is_the_virtual_boards_scale(lib):
+    config = sa.ActuatorConfig.test_bed()
+    act_p = f64(config.params())
+    for setpoint in (-10000, -1, 0, 1, 2500, 10000):
+        assert lib.sim_duty_to_torque(ptr(act_p), setpoint) == \
+            setpoint * (config.stall_torque_nm / 10000.0)
+        assert lib.sim_current_to_torque(ptr(act_p), setpoint) == \
+            setpoint * (config.joint_torque_per_amp_nm_a * 1e-4)
 
 
 def test_substeps_follow_the_rk4_bound(lib):
