@@ -361,7 +361,8 @@ class BoardProcess:
             while now < deadline:
                 self.flush_delayed()
                 self.receive()
-                self.link.wait_readable(min((deadline - now) / 1e9, 0.0005))
+                wait_s = (deadline - now) / 1e9
+                self.link.wait_readable(min(wait_s, 0.0005) if self.delayed else wait_s)
                 now = time.monotonic_ns()
             if now - deadline > 1_000_000_000:
                 print('board: stalled for over a second: clock resynchronised',
