@@ -22,6 +22,7 @@ EXECUTABLES = {
     ('solartrack_control', 'controller'): 'algorithm:=mpc',
     ('solartrack_ephemeris', 'sun_reference'): 'algorithm:=psa',
     ('solartrack_sim', 'plant'): 'case:=windy',
+    ('solartrack_sim', 'stm32_bridge'): 'drive:=voltage',
     ('solartrack_tools', 'metrics'): 'join:=maybe',
 }
 
@@ -161,3 +162,13 @@ def test_ros2_topic_hz_sees_the_player_at_the_recorded_rate(cli, tmp_path):
     assert found, output
     print('ros2 topic hz of the player:', found[-1])
     assert 700.0 < float(found[-1]) < 1100.0, output
+
+
+def test_ros2_launch_swaps_the_plant_for_the_bridge_to_a_virtual_board(cli, tmp_path):
+    port = tmp_path / 'board'
+    result = cli('launch', 'solartrack_bringup', 'sim.launch.py', 'mode:=lockstep',
+                 'duration_s:=2.0', 'plant:=board', f'port:={port}', timeout=180)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    out = result.stdout + result.stderr
+    assert 'board: virtual firmware' in out and 'publishing the board' in out, out[-3000:]
+    assert 'process has died' not in out, out[-3000:]

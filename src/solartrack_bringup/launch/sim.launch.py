@@ -3,19 +3,24 @@ Start the simulated solartrack graph: sun reference, plant, controller, metrics,
 
 ros2 launch solartrack_bringup sim.launch.py controller:=aadrc case:=disturbed mode:=lockstep
 ros2 launch solartrack_bringup sim.launch.py record:=true bag:=/tmp/run1 duration_s:=60.0
+ros2 launch solartrack_bringup sim.launch.py plant:=stm32 port:=/dev/ttyACM0
+ros2 launch solartrack_bringup sim.launch.py plant:=board port:=/tmp/board mode:=lockstep
 
 The same graph as ``solartrack up`` (solartrack_tools.graph): in lockstep the plant publishes
 /clock and every other node uses sim time; in realtime the window is replayed from the start
-of the sun reference node (plus start_delay_s) on the wall clock. The parameters file
+of the sun reference node (plus start_delay_s) on the wall clock. ``plant:=stm32`` puts the
+bridge to the board on ``port`` in the plant's place (docs/hardware.md); ``plant:=board`` also
+starts the virtual board on that path (a pty). The parameters file
 (default: this package's config/graph.yaml) holds the scenario; the arguments override it.
 """
 
 import os
+import sys
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, Shutdown
-from launch.conditions import IfCondition
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, Shutdown
+from launch.conditions import IfCondition, UnlessCondition
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
@@ -33,6 +38,9 @@ def generate_launch_description():
     # Readiness: each producer waits for its consumers; the recorder is one more.
     consumers = PythonExpression(["2 if '", record, "' == 'true' else 1"])
     metrics_consumers = PythonExpression(["1 if '", record, "' == 'true' else 0"])
+    plant = LaunchConfiguration('plant')
+    simulated = PythonExpression(["'", plant, "' == 'sim'"])
+    virtual = PythonExpression(["'", plant, "' == 'board'"])
     return LaunchDescription([
         DeclareLaunchArgument('params_file', default_value=default_params,
                               description='ROS 2 parameters file of the graph'),
@@ -50,6 +58,15 @@ def generate_launch_description():
         DeclareLaunchArgument('record', default_value='false', choices=['true', 'false']),
         DeclareLaunchArgument('bag', default_value='',
                               description='bag directory of the recorder (record:=true)'),
+        DeclareLaunchArgument('plant', default_value='sim', choices=['sim', 'stm32', 'board'],
+                              description='sim: the plant node; stm32: the bridge to the '
+                              'board on port; board: the bridge and a virtual board on port'),
+        DeclareLaunchArgument('port', default_value='/dev/ttyACM0',
+                              description="the board's serial port (plant:=stm32|board)"),
+        ExecuteProcess(cmd=[sys.executable, '-m', 'solartrack_sim.virtual_board',
+                            '--port-link', LaunchConfiguration('port'), '--clock', mode,
+                            '--case', LaunchConfiguration('case')],
+                       condition=IfCondition(virtual), output='screen'),
         Node(package='solartrack_bag', executable='recorder', name='recorder',
              condition=IfCondition(record),
              parameters=[{'use_sim_time': lockstep, 'output': LaunchConfiguration('bag')}]),
@@ -72,9 +89,15 @@ def generate_launch_description():
                  'min_subscribers.controller_state': consumers}]),
         # The plant ends the run (duration_s): the launch shuts the graph down with it.
         Node(package='solartrack_sim', executable='plant', name='plant', on_exit=Shutdown(),
-             parameters=[params_file, {
+             condition=IfCondition(simulated), parameters=[params_file, {
                  'mode': mode, 'case': LaunchConfiguration('case'), 'duration_s': duration,
                  'min_subscribers.joint_states': consumers,
                  'min_subscribers.ground_truth': consumers,
+                 'min_subscribers.energy': consumers}]),
+        # The board in the plant's place: the same topics, the same controller.
+        Node(package='solartrack_sim', executable='stm32_bridge', name='stm32_bridge',
+             on_exit=Shutdown(), condition=UnlessCondition(simulated), parameters=[{
+                 'mode': mode, 'port': LaunchConfiguration('port'), 'duration_s': duration,
+                 'min_subscribers.joint_states': consumers,
                  'min_subscribers.energy': consumers}]),
     ])
