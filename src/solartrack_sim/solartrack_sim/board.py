@@ -238,7 +238,8 @@ class VirtualBoard:
         plant = self.plant
         plant.measure()
         out = plant.enc_out
-        counts = [int(out[se.OUT_COUNT]), int(out[se.OUT_COUNT + 1])]
+        # A 32-bit counter wraps (after 1.5 million revolutions at 1440 counts/rev).
+        counts = [_wrap_i32(out[se.OUT_COUNT]), _wrap_i32(out[se.OUT_COUNT + 1])]
         for axis in range(2):
             if self.stuck[axis] is not None:
                 counts[axis] = self.stuck[axis]
@@ -300,6 +301,12 @@ class VirtualBoard:
     def set_stuck(self, axis, stuck):
         """Freeze (or release) an axis's encoder count at its present value."""
         self.stuck[axis] = self.counts[axis] if stuck else None
+
+
+def _wrap_i32(value):
+    if not math.isfinite(value):
+        return 0
+    return (int(value) + 0x80000000) % 0x100000000 - 0x80000000
 
 
 def _clamp_i16(value):
