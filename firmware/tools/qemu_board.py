@@ -17,6 +17,12 @@ waits for that line, yields a :class:`Board`, and stops QEMU (SIGTERM, then SIGK
 block ends, whatever happens inside. Bytes the board sends before a reader opens the pty are
 lost (QEMU's pty backend drops output while nobody is connected): the boot INFO may be gone by
 the time the caller reads, so ask with INFO_REQUEST.
+
+``boot(elf, serial='tcp')`` serves the port on a local TCP socket instead (``board.url`` is
+``socket://127.0.0.1:PORT``, which pyserial's ``serial_for_url`` opens): QEMU waits for the
+client before it starts the board, so the boot bytes are not lost, and a socket costs QEMU
+less than a pty for the board's byte-at-a-time output (the QEMU build sends 72 bytes a
+period, each a separate write).
 """
 
 import contextlib
@@ -25,6 +31,7 @@ import os
 import re
 import select
 import shutil
+import socket
 import subprocess
 import termios
 import time
@@ -42,11 +49,12 @@ class QemuBoardError(RuntimeError):
 
 @dataclasses.dataclass
 class Board:
-    """A running QEMU board: the pty of its serial port and the QEMU process."""
+    """A running QEMU board: its serial port (a pty path or a socket URL) and the process."""
 
-    pty: str
+    pty: str            # /dev/pts/N, or None with serial='tcp'
     process: subprocess.Popen
     command: list
+    url: str = None     # socket://127.0.0.1:PORT with serial='tcp'; the pty path otherwise
 
 
 def missing_tools(names=(ARM_GCC, QEMU)):
@@ -89,23 +97,26 @@ def build_image(build_dir, jobs=2, target='qemu', env=None, timeout_s=300):
 
 
 @contextlib.contextmanager
-def boot(elf, timeout_s=10.0, extra_args=()):
+def boot(elf, timeout_s=10.0, extra_args=(), serial='pty'):
     """
-    Boot the QEMU image on a pty and yield a :class:`Board`.
+    Boot the QEMU image and yield a :class:`Board`.
 
     Parameters
     ----------
     elf : str
         The QEMU image (build/qemu/solartrack.elf).
     timeout_s : float
-        How long to wait for QEMU to name its pty. [s]
+        How long to wait for QEMU to name its pty (or open its socket). [s]
     extra_args : sequence of str
         More QEMU arguments.
+    serial : {'pty', 'tcp'}
+        The board's serial port: a pty (``board.pty``), or a local TCP server that QEMU
+        starts the board behind once a client has connected (``board.url``).
 
     Yields
     ------
     Board
-        The pty path and the process; QEMU is stopped when the block ends.
+        The port and the process; QEMU is stopped when the block ends.
 
     Raises
     ------
@@ -113,15 +124,64 @@ def boot(elf, timeout_s=10.0, extra_args=()):
         If QEMU exits or names no pty within timeout_s.
 
     """
+    if serial == 'pty':
+        port_arg = 'pty'
+    elif serial == 'tcp':
+        port = free_tcp_port()
+        port_arg = f'tcp:127.0.0.1:{port},server=on,wait=on'
+    else:
+        raise ValueError(f"serial={serial!r} must be 'pty' or 'tcp'")
     command = [QEMU, '-M', 'netduinoplus2', '-nographic', '-kernel', os.fspath(elf),
-               '-serial', 'pty', '-monitor', 'none', *extra_args]
+               '-serial', port_arg, '-monitor', 'none', *extra_args]
     process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT)
     try:
-        pty = _wait_for_pty(process, timeout_s)
-        yield Board(pty=pty, process=process, command=command)
+        if serial == 'pty':
+            pty = _wait_for_pty(process, timeout_s)
+            yield Board(pty=pty, process=process, command=command, url=pty)
+        else:
+            yield Board(pty=None, process=process, command=command,
+                        url=f'socket://127.0.0.1:{port}')
     finally:
         stop(process)
+
+
+def free_tcp_port():
+    """Return a TCP port on 127.0.0.1 that nothing listens on (now)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.bind(('127.0.0.1', 0))
+        return probe.getsockname()[1]
+
+
+def connect(url, timeout_s=10.0):
+    """
+    Connect to a board served with serial='tcp'; return a non-blocking socket.
+
+    Parameters
+    ----------
+    url : str
+        ``socket://127.0.0.1:PORT`` from :class:`Board`.
+    timeout_s : float
+        How long QEMU may take to listen. [s]
+
+    Returns
+    -------
+    socket.socket
+        Connected and non-blocking; its ``fileno()`` reads like the pty's fd.
+
+    """
+    host, port = url.removeprefix('socket://').rsplit(':', 1)
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            sock = socket.create_connection((host, int(port)), timeout=1.0)
+            break
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.05)
+    sock.setblocking(False)
+    return sock
 
 
 def _wait_for_pty(process, timeout_s):

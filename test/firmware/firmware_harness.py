@@ -114,7 +114,8 @@ class FrameReader:
     Read frames from a non-blocking fd: COBS segments, CRC checked, bodies unpacked.
 
     Each frame is ``(arrival_monotonic_s, type, seq, fields)``; frames that fail COBS, the
-    CRC or the layout are counted in ``bad``; ``log`` keeps every frame read.
+    CRC or the layout are counted in ``bad``; ``log`` keeps every frame read. ``read`` and
+    ``until`` hand each frame out once, in order.
     """
 
     def __init__(self, fd):
@@ -123,6 +124,7 @@ class FrameReader:
         self.bad = 0
         self.bytes = 0
         self.log = []       # every frame read so far
+        self.cursor = 0     # frames of the log handed out
 
     def _parse(self, segment):
         try:
@@ -140,47 +142,56 @@ class FrameReader:
         except struct.error:
             return None
 
+    def _fill(self):
+        try:
+            chunk = os.read(self.fd, 65536)
+        except BlockingIOError:
+            return
+        if not chunk:
+            return
+        now = time.monotonic()
+        self.bytes += len(chunk)
+        self.pending += chunk
+        *segments, self.pending = self.pending.split(b'\x00')
+        for segment in segments:
+            if not segment:
+                continue
+            parsed = self._parse(segment)
+            if parsed is None:
+                self.bad += 1
+            else:
+                self.log.append((now, *parsed))
+
     def read(self, timeout_s, batch_s=0.005):
         """
-        Return the frames that arrive within timeout_s (at least one read).
+        Return the frames not handed out yet, reading for timeout_s.
 
         The fd is read every batch_s rather than on every byte's arrival: the board writes
         its output one byte at a time, and a reader woken for each byte would take the CPU
         that QEMU needs (on two cores under load it slowed the board to half real time).
         """
-        frames = []
         deadline = time.monotonic() + timeout_s
         while True:
-            try:
-                chunk = os.read(self.fd, 65536)
-            except BlockingIOError:
-                chunk = b''
-            if chunk:
-                now = time.monotonic()
-                self.bytes += len(chunk)
-                self.pending += chunk
-                *segments, self.pending = self.pending.split(b'\x00')
-                for segment in segments:
-                    if not segment:
-                        continue
-                    parsed = self._parse(segment)
-                    if parsed is None:
-                        self.bad += 1
-                    else:
-                        frames.append((now, *parsed))
+            self._fill()
             left = deadline - time.monotonic()
             if left <= 0:
-                self.log.extend(frames)
+                frames = self.log[self.cursor:]
+                self.cursor = len(self.log)
                 return frames
             time.sleep(min(batch_s, left))
 
-    def until(self, predicate, timeout_s):
-        """Read until a frame satisfies predicate; return (all frames read, that frame)."""
+    def until(self, predicate, timeout_s, batch_s=0.005):
+        """Hand out frames until one satisfies predicate; return (those frames, that frame)."""
         seen = []
         deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            for frame in self.read(0.02):
+        while True:
+            while self.cursor < len(self.log):
+                frame = self.log[self.cursor]
+                self.cursor += 1
                 seen.append(frame)
                 if predicate(frame):
                     return seen, frame
-        return seen, None
+            if time.monotonic() >= deadline:
+                return seen, None
+            time.sleep(batch_s)
+            self._fill()

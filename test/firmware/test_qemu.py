@@ -279,5 +279,18 @@ def test_current_mode(qemu_pty):
     assert truths[-1][3]['tau0'] > 0 > truths[-1][3]['tau1']
 
 
+def test_tcp_serial_keeps_the_boot_bytes(qemu_elf):
+    """qemu_board.boot(serial='tcp'): the board starts once connected; INFO comes first."""
+    with h.qemu_board.boot(qemu_elf, serial='tcp') as board:
+        sock = h.qemu_board.connect(board.url)
+        try:
+            reader = h.FrameReader(sock.fileno())
+            _, info = reader.until(lambda f: f[1] == h.INFO, 3.0)
+        finally:
+            sock.close()
+    assert info is not None and info[2] == 0 and info[3]['variant'] == 1
+    assert reader.log[0] is info
+
+
 def test_helper_reports_missing_tools():
     assert h.qemu_board.missing_tools(('surely-not-a-tool-4711',)) == ['surely-not-a-tool-4711']
