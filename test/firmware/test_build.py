@@ -90,7 +90,7 @@ def test_a_warning_fails_the_build(tmp_path):
 
 def test_sim_params_header_matches_the_python_configuration():
     """firmware/src/sim_params.h is what tools/gen_sim_params.py writes today."""
-    result = subprocess.run([sys.executable, os.path.join(h.FIRMWARE_DIR, 'tools',
-                                                              'gen_sim_params.py'), '--check'],
-                            capture_output=True, text=True, timeout=120)
+    script = os.path.join(h.FIRMWARE_DIR, 'tools', 'gen_sim_params.py')
+    result = subprocess.run([sys.executable, script, '--check'], capture_output=True, text=True,
+                            timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
