@@ -78,6 +78,7 @@
 #define RCC_CFGR_PPRE1_DIV2 (0x4u << 10)
 #define RCC_CFGR_PPRE2_MASK (0x7u << 13)
 #define RCC_CSR_LSION (1u << 0)
+#define RCC_CSR_RMVF (1u << 24)
 
 #define RCC_AHB1ENR_GPIOA (1u << 0)
 #define RCC_AHB1ENR_GPIOB (1u << 1)

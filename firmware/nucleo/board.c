@@ -451,6 +451,7 @@ static void timebase_init(void)
 static void iwdg_init(void)
 {
     g_diag.iwdg_reset = (RCC_CSR >> 29) & 1u; /* IWDGRSTF */
+    RCC_CSR |= RCC_CSR_RMVF;                  /* clear the reset flags for the next reset */
     IWDG_KR = IWDG_KEY_START; /* also starts the LSI */
     IWDG_KR = IWDG_KEY_UNLOCK;
     IWDG_PR = IWDG_PRESCALER_DIV4;
