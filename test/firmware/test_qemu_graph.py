@@ -36,7 +36,10 @@ def test_bridge_talks_to_the_firmware_in_qemu(qemu_elf, ros_env, tmp_path):
         command = [os.path.join(os.path.dirname(sys.executable), 'solartrack'), 'up',
                    '--quiet', '--plant', 'stm32', '--port', board.pty, '--mode', 'realtime',
                    '--case', 'test_bed', '--controller', 'pid', '--start', '12:00',
-                   '--duration', '8', '--settle', '4']
+                   '--duration', '8', '--settle', '4',
+                   # QEMU's board clock runs at 0.5-1 x real time: its samples age in host
+                   # time, and the bridge's staleness check would refuse every command.
+                   '--param', 'stm32_bridge.stale_after_s=10.0']
         result = subprocess.run(command, env=dict(ros_env, TMPDIR=str(tmp_path)),
                                 capture_output=True, text=True, timeout=240)
     assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-3000:]

@@ -24,7 +24,7 @@ EXECUTABLES = {
     'solartrack_bag': ['player', 'recorder'],
     'solartrack_control': ['controller'],
     'solartrack_ephemeris': ['sun_reference'],
-    'solartrack_sim': ['plant'],
+    'solartrack_sim': ['plant', 'stm32_bridge'],
     'solartrack_tools': ['metrics', 'solartrack'],
 }
 

@@ -215,6 +215,7 @@ class Stm32BridgeNode(Node):
         self.t_origin_ns = None
         self.board_start_ns = None
         self.last_board_ns = None
+        self.last_t_ns = None                    # stamp of the last published sample
         self.energy = np.zeros(6)               # the engine's energy integrals, from tick 0
         self.terms = np.zeros(tick.N_TERMS)
         self.duration_ns = int(v['duration_s'] * 1e9) if v['duration_s'] else None
@@ -647,9 +648,15 @@ class Stm32BridgeNode(Node):
             return 'encoder fault'
         if self.home_lost or not self.homed:
             return 'not homed'
-        if self.last_rx_ns is None or (not self.lockstep and now - self.last_rx_ns
-                                       > self.values['stale_after_s'] * 1e9):
+        stale_ns = self.values['stale_after_s'] * 1e9
+        if self.last_rx_ns is None or (not self.lockstep and now - self.last_rx_ns > stale_ns):
             self.problems.report('stale_state', 'no board state for more than '
+                                 f'{self.values["stale_after_s"]} s: safe command')
+            return 'stale'
+        if not self.lockstep and self.last_t_ns is not None and \
+                time.time_ns() - self.last_t_ns > stale_ns:
+            # Frames arrive but late (a delayed link): the sample itself is too old.
+            self.problems.report('stale_state', 'the board\'s latest sample is older than '
                                  f'{self.values["stale_after_s"]} s: safe command')
             return 'stale'
         if self.status & p.ST_FAULTS and not self.clear_pending:
