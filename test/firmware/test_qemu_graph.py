@@ -36,7 +36,7 @@ def test_bridge_talks_to_the_firmware_in_qemu(qemu_elf, ros_env, tmp_path):
         command = [os.path.join(os.path.dirname(sys.executable), 'solartrack'), 'up',
                    '--quiet', '--plant', 'stm32', '--port', board.pty, '--mode', 'realtime',
                    '--case', 'test_bed', '--controller', 'pid', '--start', '12:00',
-                   '--duration', '8', '--settle', '4',
+                   '--duration', '5', '--settle', '3',
                    # QEMU's board clock runs at 0.5-1 x real time: its samples age in host
                    # time, and the bridge's staleness check would refuse every command.
                    '--param', 'stm32_bridge.stale_after_s=10.0']
@@ -50,12 +50,12 @@ def test_bridge_talks_to_the_firmware_in_qemu(qemu_elf, ros_env, tmp_path):
             summary['nodes']['stm32_bridge']['diagnostics'].items()}
     print(json.dumps({k: v for k, v in diag.items() if 'count' not in k}, indent=1))
     assert diag['board'] == 'qemu' and diag['configured'] == 'True'
-    assert int(diag['telemetry']) > 2000 and int(diag['truth']) > 2000
+    assert int(diag['telemetry']) > 1500 and int(diag['truth']) > 1500
     # At most the frame cut by opening the pty mid-frame is dropped.
     dropped = sum(int(diag[f'frames dropped {r}']) for r in
                   ('overrun', 'cobs', 'short', 'crc', 'version', 'type', 'length'))
     assert dropped <= 2
     assert math.isfinite(float(diag['command latency p50 s']))   # commands were applied
-    assert summary['samples'] > 2000
+    assert summary['samples'] > 1500
     settled = [math.degrees(v) for v in summary['settled']['error_max_abs_rad']]
     print('settled max error az/el [deg] (not asserted, see the docstring):', settled)

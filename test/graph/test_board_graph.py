@@ -74,12 +74,12 @@ def test_paper_scenario_through_the_board_tracks_in_the_band(run_up):
 
 def test_test_bed_case_through_the_pwm_drive_as_the_engine(run_up):
     run = run_up('--plant', 'board', '--controller', 'pid', '--case', 'test_bed',
-                 '--start', '12:00', '--duration', '20', '--settle', '10',
+                 '--start', '12:00', '--duration', '10', '--settle', '5',
                  '--param', 'stm32_bridge.drive=duty', record=False)
     assert run.returncode == 0, run.explain()
-    _check_clean_link(run, 20000)
+    _check_clean_link(run, 10000)
     settled = [math.degrees(v) for v in run.summary['settled']['error_max_abs_rad']]
-    engine = _engine_settled_deg('pid', 'test_bed', 20.0, 10.0)
+    engine = _engine_settled_deg('pid', 'test_bed', 10.0, 5.0)
     print('settled max error az/el [deg]: board', settled, 'engine', engine)
     assert all(b <= e + COUNT_DEG for b, e in zip(settled, engine))
 

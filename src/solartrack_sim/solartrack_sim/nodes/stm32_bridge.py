@@ -656,7 +656,7 @@ class Stm32BridgeNode(Node):
         if not self.lockstep and self.last_t_ns is not None and \
                 time.time_ns() - self.last_t_ns > stale_ns:
             # Frames arrive but late (a delayed link): the sample itself is too old.
-            self.problems.report('stale_state', 'the board\'s latest sample is older than '
+            self.problems.report('stale_state', "the board's latest sample is older than "
                                  f'{self.values["stale_after_s"]} s: safe command')
             return 'stale'
         if self.status & p.ST_FAULTS and not self.clear_pending:
