@@ -177,7 +177,8 @@ class BoardProcess:
         self.stop = False
         self.commanded = False
         self.log = open(args.log, 'w', buffering=1 << 16) if args.log else None
-        self.stats = {'periods': 0, 'frames_sent': 0, 'frames_lost_full_buffer': 0,
+        self.hold = None                        # realtime: a period's frames, one write
+        self.stats = {'periods': 0, 'writes': 0, 'writes_lost_full_buffer': 0,
                       'commands_accepted': 0, 'commands_rejected': 0, 'configs': 0,
                       'sim_resets': 0, 'watchdog_trips': 0, 'disconnects': 0,
                       'faults': {f.kind: 0 for f in self.faults}}
@@ -211,10 +212,13 @@ class BoardProcess:
                            f'{message.counts1} {message.status}\n')
 
     def _write(self, data):
+        if self.hold is not None:
+            self.hold += data                 # sent with the period's other frames
+            return
         if self.link.write(data):
-            self.stats['frames_sent'] += 1
+            self.stats['writes'] += 1
         else:
-            self.stats['frames_lost_full_buffer'] += 1
+            self.stats['writes_lost_full_buffer'] += 1
 
     def flush_delayed(self):
         if not self.delayed:
@@ -370,8 +374,15 @@ class BoardProcess:
                 t0 = now - k * period_ns
             self.receive()
             self.flush_delayed()
-            self.period_start()
-            self.period_end()
+            # TELEMETRY and SIM_TRUTH leave in one write: the bridge wakes once a period.
+            self.hold = bytearray()
+            try:
+                self.period_start()
+                self.period_end()
+            finally:
+                data, self.hold = bytes(self.hold), None
+            if data:
+                self._write(data)
             k += 1
 
     def finish(self):

@@ -185,6 +185,7 @@ class Stm32BridgeNode(Node):
         self.create_service(Trigger, '~/home', self.on_home)
         self.follower = trajectory.ReferenceFollower()
         self.frame_log = open(v['frame_log'], 'w', buffering=1 << 16) if v['frame_log'] else None
+        self.log_lock = threading.Lock()        # two threads write it; a text file is not safe
         # Link state.
         self.fd = None
         self.serial = None
@@ -235,6 +236,11 @@ class Stm32BridgeNode(Node):
         self.diag = diagnostics.Diagnostics(self)
         self.diag.add('link', self.link_status)
         self.diag.add('board', self.board_status)
+        if not self.lockstep:
+            # The serial thread publishes, the executor takes commands: hand the GIL over
+            # quickly (as the realtime plant node does).
+            import sys
+            sys.setswitchinterval(2e-4)
         self.thread = threading.Thread(target=self.io_loop, name='stm32-serial', daemon=True)
         self.thread.start()
         self.get_logger().info(f'bridge on {v["port"]} ({v["mode"]}), homing {v["homing"]}')
@@ -467,7 +473,10 @@ class Stm32BridgeNode(Node):
         self.last_rx_ns = now
         self.problems.clear('stale_state')
         if self.frame_log is not None:
-            self.frame_log.write(f'rx {tel.t_us} {tel.counts0} {tel.counts1} {tel.status}\n')
+            with self.log_lock:
+                if self.frame_log is not None:
+                    self.frame_log.write(f'rx {tel.t_us} {tel.counts0} {tel.counts1} '
+                                         f'{tel.status}\n')
         sent = self.pending.pop(tel.last_cmd_seq, None)
         if sent is not None:
             self.latency.record(None, 0, now - sent)
@@ -673,8 +682,10 @@ class Stm32BridgeNode(Node):
             if len(self.pending) > 1000:
                 self.pending.pop(next(iter(self.pending)))
             if self.frame_log is not None:
-                self.frame_log.write(f'tx {seq} {command.flags} {command.duty0} '
-                                     f'{command.duty1}\n')
+                with self.log_lock:
+                    if self.frame_log is not None:
+                        self.frame_log.write(f'tx {seq} {command.flags} {command.duty0} '
+                                             f'{command.duty1}\n')
 
     def send_safe(self, reason):
         """Send the safe command: ENABLE cleared, both bridges low (the motors brake)."""
@@ -781,7 +792,9 @@ class Stm32BridgeNode(Node):
         if self.serial is not None:
             self.serial.close()
         if self.frame_log is not None:
-            self.frame_log.close()
+            with self.log_lock:
+                self.frame_log.close()
+                self.frame_log = None
         from rclpy.duration import Duration
         for publisher in (self.pub_js, self.pub_truth, self.pub_energy):
             publisher.wait_for_all_acked(Duration(seconds=5))
