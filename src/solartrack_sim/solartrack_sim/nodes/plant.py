@@ -42,6 +42,7 @@ from solartrack_sim.nodes.messages import (
     CommandReader,
     EnergyWriter,
     JointStateWriter,
+    position_knots,
 )
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
@@ -138,13 +139,7 @@ class PlantNode(Node):
     def on_trajectory(self, msg):
         """Keep the reference: it gives the start pose (and the start time in lockstep)."""
         try:
-            pos = [[p.positions[0], p.positions[1]] for p in msg.points]
-            zero = [[0.0, 0.0]] * len(pos)
-            knots = trajectory.knots_from_uniform_points(
-                msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-                [p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec
-                 for p in msg.points], pos, zero, zero)
-            self.follower.set_knots(knots)
+            self.follower.set_knots(position_knots(msg))
             settle_memory()
         except (ValueError, IndexError) as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}')

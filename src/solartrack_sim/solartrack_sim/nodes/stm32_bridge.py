@@ -54,6 +54,7 @@ from solartrack_sim.nodes.messages import (
     CommandReader,
     EnergyWriter,
     JointStateWriter,
+    position_knots,
 )
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -249,13 +250,7 @@ class Stm32BridgeNode(Node):
     def on_trajectory(self, msg):
         """Keep the reference: the simulated board's start pose, the lockstep time origin."""
         try:
-            pos = [[pt.positions[0], pt.positions[1]] for pt in msg.points]
-            zero = [[0.0, 0.0]] * len(pos)
-            knots = trajectory.knots_from_uniform_points(
-                msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-                [pt.time_from_start.sec * 1_000_000_000 + pt.time_from_start.nanosec
-                 for pt in msg.points], pos, zero, zero)
-            self.follower.set_knots(knots)
+            self.follower.set_knots(position_knots(msg))
             settle_memory()
         except (ValueError, IndexError) as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}')
