@@ -10,11 +10,18 @@ set(msg_files
   "msg/ControllerState.msg"
   "msg/Energy.msg"
   "msg/SunReference.msg"
+  "msg/SupervisorMode.msg"
   "msg/TrackingMetrics.msg"
+  "msg/WindSpeed.msg"
+)
+set(srv_files
+  "srv/Goto.srv"
+  "srv/SetMode.srv"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${msg_files}
+  ${srv_files}
   DEPENDENCIES std_msgs
 )
 

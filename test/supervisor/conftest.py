@@ -1,0 +1,6 @@
+"""Test setup for the supervisor: make the shared builders importable."""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
