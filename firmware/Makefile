@@ -2,6 +2,9 @@
 #
 #   make                 both images into build/nucleo/ and build/qemu/ (.elf .bin .map)
 #   make nucleo | qemu   one image
+#   make qemu-lockstep   the QEMU image whose clock is the loop's (build/qemu-lockstep/): it
+#                        sends TELEMETRY, waits for the COMMAND and applies it over the same
+#                        period, like `solartrack board --clock lockstep`
 #   make host-test       the host tests (CMake + ctest, gcc, sanitizers) in build/host/
 #   make sim-params      rewrite src/sim_params.h from the Python configuration
 #   make qemu SIM_CASE=undisturbed   a QEMU image of another solartrack_sim case (header
@@ -37,8 +40,9 @@ QEMU_SRCS := $(COMMON_SRCS) src/plant_model.c qemu/board.c
 
 NUCLEO_OBJS := $(patsubst %.c,$(BUILD)/nucleo/obj/%.o,$(NUCLEO_SRCS))
 QEMU_OBJS := $(patsubst %.c,$(BUILD)/qemu/obj/%.o,$(QEMU_SRCS))
+LOCKSTEP_OBJS := $(patsubst %.c,$(BUILD)/qemu-lockstep/obj/%.o,$(QEMU_SRCS))
 
-.PHONY: all nucleo qemu host-test sim-params print-cflags clean
+.PHONY: all nucleo qemu qemu-lockstep host-test sim-params print-cflags clean
 
 all: nucleo qemu
 
@@ -47,6 +51,9 @@ nucleo: $(BUILD)/nucleo/solartrack.bin
 
 qemu: $(BUILD)/qemu/solartrack.bin
 	@$(call report,qemu,$(BUILD)/qemu/solartrack.elf)
+
+qemu-lockstep: $(BUILD)/qemu-lockstep/solartrack.bin
+	@$(call report,qemu-lockstep,$(BUILD)/qemu-lockstep/solartrack.elf)
 
 # Berkeley format: text data bss. Flash holds text + data, RAM data + bss.
 define report
@@ -70,6 +77,7 @@ $(QEMU_GEN)/sim_params.h: FORCE
 	$(PYTHON) tools/gen_sim_params.py --case $(SIM_CASE) --output $@.new
 	@cmp -s $@.new $@ || mv $@.new $@; rm -f $@.new
 $(BUILD)/qemu/obj/qemu/board.o: $(QEMU_GEN)/sim_params.h
+$(BUILD)/qemu-lockstep/obj/qemu/board.o: $(QEMU_GEN)/sim_params.h
 FORCE:
 endif
 
@@ -77,6 +85,12 @@ $(BUILD)/qemu/obj/%.o: %.c
 	@mkdir -p $(dir $@)
 	@echo "  CC      qemu/$<"
 	$(Q)$(CC) $(CFLAGS) $(QEMU_INC) -Iqemu $(INCLUDES) -DSOLARTRACK_QEMU=1 -c $< -o $@
+
+$(BUILD)/qemu-lockstep/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	@echo "  CC      qemu-lockstep/$<"
+	$(Q)$(CC) $(CFLAGS) $(QEMU_INC) -Iqemu $(INCLUDES) -DSOLARTRACK_QEMU=1 -DSIM_LOCKSTEP=1 \
+	  -c $< -o $@
 
 $(BUILD)/nucleo/solartrack.elf: $(NUCLEO_OBJS) nucleo/nucleo.ld common/sections.ld
 	@echo "  LD      $@"
@@ -87,6 +101,11 @@ $(BUILD)/qemu/solartrack.elf: $(QEMU_OBJS) qemu/qemu.ld common/sections.ld
 	@echo "  LD      $@"
 	$(Q)$(CC) $(LDFLAGS) -Tqemu/qemu.ld -Wl,-Map=$(BUILD)/qemu/solartrack.map \
 	  $(QEMU_OBJS) $(LDLIBS) -o $@
+
+$(BUILD)/qemu-lockstep/solartrack.elf: $(LOCKSTEP_OBJS) qemu/qemu.ld common/sections.ld
+	@echo "  LD      $@"
+	$(Q)$(CC) $(LDFLAGS) -Tqemu/qemu.ld -Wl,-Map=$(BUILD)/qemu-lockstep/solartrack.map \
+	  $(LOCKSTEP_OBJS) $(LDLIBS) -o $@
 
 %.bin: %.elf
 	$(Q)$(OBJCOPY) -O binary $< $@
@@ -105,4 +124,4 @@ print-cflags:
 clean:
 	rm -rf $(BUILD)
 
--include $(NUCLEO_OBJS:.o=.d) $(QEMU_OBJS:.o=.d)
+-include $(NUCLEO_OBJS:.o=.d) $(QEMU_OBJS:.o=.d) $(LOCKSTEP_OBJS:.o=.d)

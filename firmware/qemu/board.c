@@ -32,6 +32,10 @@
 #include "sim_params.h"
 #include "stm32f4_regs.h"
 
+#ifndef SIM_LOCKSTEP
+#define SIM_LOCKSTEP 0 /* 1: the lockstep image (make qemu-lockstep) */
+#endif
+
 #define QEMU_SYSCLK_HZ 168000000u /* hw/arm/netduinoplus2.c, SYSCLK_FRQ */
 #define CYCLES_PER_US (QEMU_SYSCLK_HZ / 1000000u)
 #define SIM_SUPPLY_MV 12000u
@@ -56,13 +60,17 @@ static volatile uint32_t g_len_next = 1000u;
 
 static uint32_t now_us(void);
 
-/* One received byte, if there is one (also called between transmitted bytes, see uart_tx). */
+/* One received byte, if there is one (also called between transmitted bytes, see uart_tx).
+ * Interrupts are masked: the decoder must not be entered twice (the lockstep image sends from
+ * thread mode, where the USART interrupt can preempt). */
 static void uart_poll_rx(void)
 {
+    uint32_t primask = irq_save();
     if ((USART_SR(USART1_BASE) & USART_SR_RXNE) != 0u) {
         uint8_t byte = (uint8_t)USART_DR(USART1_BASE);
         app_rx_byte(&g_app, byte, now_us());
     }
+    irq_restore(primask);
 }
 
 static bool uart_tx(void *ctx, const uint8_t *data, size_t len)
@@ -85,6 +93,16 @@ static bool uart_tx(void *ctx, const uint8_t *data, size_t len)
     return true;
 }
 
+#if SIM_LOCKSTEP
+/* Lockstep: the board's clock stands at the period start while the board waits for the
+ * host; SysTick only counts wall milliseconds for the wait's time-out. */
+static volatile uint32_t g_wall_ms;
+
+static uint32_t now_us(void)
+{
+    return g_t_base;
+}
+#else
 static uint32_t now_us(void)
 {
     uint32_t primask = irq_save();
@@ -97,14 +115,13 @@ static uint32_t now_us(void)
     uint32_t elapsed = wrapped ? running : (load - val) / CYCLES_PER_US;
     return base + (elapsed > running ? running : elapsed);
 }
+#endif
 
 void USART1_IRQHandler(void)
 {
-    /* The period (SysTick, higher priority) also takes bytes, in uart_tx: the decoder must
-     * not be entered twice, so the period waits for this byte (a microsecond at most). */
-    uint32_t primask = irq_save();
+    /* The period (SysTick, higher priority) also takes bytes, in uart_tx: uart_poll_rx masks
+     * interrupts, so the period waits for this byte (a microsecond at most). */
     uart_poll_rx();
-    irq_restore(primask);
 }
 
 static void apply_duty(void *ctx, const int16_t setpoint[2], bool current)
@@ -117,7 +134,9 @@ static void set_period(void *ctx, uint16_t period_us)
 {
     (void)ctx;
     /* Takes effect at the next wrap: the interval already running keeps its length. */
+#if !SIM_LOCKSTEP
     SYST_RVR = (uint32_t)period_us * CYCLES_PER_US - 1u;
+#endif
     g_len_next = period_us;
 }
 
@@ -127,6 +146,76 @@ static bool sim_reset(void *ctx, const float q[2])
     return sim_model_reset(&g_model, (double)q[0], (double)q[1]);
 }
 
+#if SIM_LOCKSTEP
+void SysTick_Handler(void)
+{
+    g_wall_ms++;
+}
+
+static void sample(app_sample_t *s)
+{
+    sim_model_sample(&g_model, s->counts, s->current_ma, s->duty);
+    s->supply_mv = SIM_SUPPLY_MV;
+    s->supply_measured = true;
+    s->driver_fault = false;
+}
+
+/*
+ * The virtual board's --clock lockstep (solartrack_sim/virtual_board.py): TELEMETRY, wait for
+ * the COMMAND that answers it (up to LOCKSTEP_TIMEOUT_MS of wall time once commands flow: a
+ * host that stalls longer is treated as gone, and the watchdog trips 5 ms of board time on;
+ * before the first one as long as it takes, repeating the TELEMETRY every
+ * LOCKSTEP_REPEAT_MS for a reader that opened the pty late), apply it over this period,
+ * SIM_TRUTH, integrate the period. Deterministic and as fast as QEMU and the loop go.
+ */
+#define LOCKSTEP_TIMEOUT_MS 1000u
+#define LOCKSTEP_REPEAT_MS 500u
+
+__attribute__((noreturn)) static void run_lockstep(void)
+{
+    bool commanded = false;
+    for (;;) {
+        uint32_t t = g_t_base;
+        app_sample_t s;
+        sample(&s);
+        app_lockstep_sample(&g_app, t, &s);
+        uint32_t since = g_wall_ms;
+        uint32_t repeat = since + LOCKSTEP_REPEAT_MS;
+        for (;;) {
+            if (app_lockstep_receive(&g_app)) {
+                commanded = true;
+                break;
+            }
+            uint32_t now = g_wall_ms;
+            if (commanded && now - since > LOCKSTEP_TIMEOUT_MS) {
+                break;
+            }
+            if (!commanded && (int32_t)(now - repeat) >= 0) {
+                repeat = now + LOCKSTEP_REPEAT_MS;
+                sample(&s); /* a SIM_RESET may have moved the mount */
+                app_lockstep_sample(&g_app, t, &s);
+            }
+            wait_for_interrupt();
+        }
+        /* The truth of this period: the state at its start (after any SIM_RESET). */
+        proto_sim_truth_t truth;
+        truth.t_us = t;
+        truth.q[0] = (float)g_model.x[0];
+        truth.q[1] = (float)g_model.x[1];
+        truth.qd[0] = (float)g_model.x[2];
+        truth.qd[1] = (float)g_model.x[3];
+        app_lockstep_apply(&g_app, NULL); /* applies the duties through apply_duty */
+        truth.tau[0] = (float)g_model.tau_applied[0];
+        truth.tau[1] = (float)g_model.tau_applied[1];
+        app_send_sim_truth(&g_app, &truth);
+        if (sim_model_advance(&g_model, (double)g_len_running * 1.0e-6) != SIM_STATUS_OK) {
+            g_diag.plant_errors++;
+        }
+        g_t_base = t + g_len_running;
+        g_len_running = g_len_next;
+    }
+}
+#else
 void SysTick_Handler(void)
 {
     uint32_t t = g_t_base + g_len_running;
@@ -155,6 +244,7 @@ void SysTick_Handler(void)
         g_diag.plant_errors++;
     }
 }
+#endif
 
 int main(void)
 {
@@ -184,12 +274,20 @@ int main(void)
     app_boot(&g_app);
 
     SYST_CSR = 0u;
+#if SIM_LOCKSTEP
+    SYST_RVR = 1000u * CYCLES_PER_US - 1u; /* a wall millisecond, for the wait's time-out */
+#else
     SYST_RVR = period * CYCLES_PER_US - 1u;
+#endif
     SYST_CVR = 0u;
     SCB_SHPR3 = (SCB_SHPR3 & 0x00FFFFFFu) | ((uint32_t)(PRIO_PERIOD << 4) << 24);
     nvic_enable(IRQ_USART1, PRIO_UART);
     SYST_CSR = SYST_CSR_CLKSOURCE | SYST_CSR_TICKINT | SYST_CSR_ENABLE;
+#if SIM_LOCKSTEP
+    run_lockstep();
+#else
     for (;;) {
         wait_for_interrupt();
     }
+#endif
 }

@@ -142,10 +142,9 @@ static void handle(app_t *a, const app_rx_entry_t *e)
     }
 }
 
-void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t duty_out[2])
+/* Handle the queued frames that arrived up to t_us. */
+static void take_frames(app_t *a, uint32_t t_us)
 {
-    /* The command that is current is the last one accepted before this instant: frames that
-     * arrived after t_us (while this period's work started) wait for the next period. */
     for (;;) {
         uint32_t tail = a->rxq_tail;
         if (tail == a->rxq_head) {
@@ -160,7 +159,10 @@ void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t dut
         APP_BARRIER();
         a->rxq_tail = tail + 1u;
     }
+}
 
+static void tick(app_t *a, uint32_t t_us, const app_sample_t *sample)
+{
     wd_inputs_t in;
     in.current_ma[0] = sample->current_ma[0];
     in.current_ma[1] = sample->current_ma[1];
@@ -168,7 +170,10 @@ void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t dut
     in.supply_measured = sample->supply_measured;
     in.driver_fault = sample->driver_fault;
     wd_tick(&a->wd, t_us, &in);
+}
 
+static void apply(app_t *a, int16_t duty_out[2])
+{
     int16_t duty[2];
     wd_duty_out(&a->wd, duty);
     if (a->io.apply_duty != NULL) {
@@ -178,7 +183,10 @@ void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t dut
         duty_out[0] = duty[0];
         duty_out[1] = duty[1];
     }
+}
 
+static void send_telemetry(app_t *a, uint32_t t_us, const app_sample_t *sample)
+{
     proto_telemetry_t tm;
     uint8_t body[PROTO_TELEMETRY_LEN];
     tm.t_us = t_us;
@@ -195,6 +203,47 @@ void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t dut
     tm.last_cmd_seq = a->wd.last_cmd_seq;
     tm.rx_bad = (uint16_t)(a->dec.dropped & 0xFFFFu);
     send(a, PROTO_TELEMETRY, body, proto_pack_telemetry(&tm, body));
+}
+
+void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t duty_out[2])
+{
+    /* The command that is current is the last one accepted before this instant: frames that
+     * arrived after t_us (while this period's work started) wait for the next period. */
+    take_frames(a, t_us);
+    tick(a, t_us, sample);
+    apply(a, duty_out);
+    send_telemetry(a, t_us, sample);
+    a->periods++;
+}
+
+void app_lockstep_sample(app_t *a, uint32_t t_us, const app_sample_t *sample)
+{
+    tick(a, t_us, sample);
+    send_telemetry(a, t_us, sample);
+}
+
+bool app_lockstep_receive(app_t *a)
+{
+    bool command = false;
+    for (;;) {
+        uint32_t tail = a->rxq_tail;
+        if (tail == a->rxq_head) {
+            break;
+        }
+        APP_BARRIER();
+        const app_rx_entry_t *e = &a->rxq[tail % APP_RXQ_LEN];
+        command = command || e->frame.type == PROTO_COMMAND;
+        handle(a, e);
+        APP_BARRIER();
+        a->rxq_tail = tail + 1u;
+    }
+    return command;
+}
+
+void app_lockstep_apply(app_t *a, int16_t duty_out[2])
+{
+    (void)app_lockstep_receive(a);
+    apply(a, duty_out);
     a->periods++;
 }
 

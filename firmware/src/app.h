@@ -99,6 +99,19 @@ void app_rx_byte(app_t *a, uint8_t byte, uint32_t t_us);
  * receives the setpoints applied.
  */
 void app_period(app_t *a, uint32_t t_us, const app_sample_t *sample, int16_t duty_out[2]);
+/*
+ * Lockstep (a simulated board whose clock is the loop's: the QEMU build's SIM_LOCKSTEP
+ * image, docs/hardware.md section 6): app_period cut in three, in the order of the virtual
+ * board's --clock lockstep. app_lockstep_sample runs the watchdog tick at t_us and sends
+ * TELEMETRY (its status as of the tick, before this period's command). While the board waits
+ * for the answer, app_lockstep_receive handles every frame queued (INFO_REQUEST, CONFIG and
+ * SIM_RESET are answered at once; the receive context stamps frames with the standing clock)
+ * and returns whether a COMMAND was among them. app_lockstep_apply then applies the setpoints
+ * over the period that starts at t_us and returns them in duty_out (may be NULL).
+ */
+void app_lockstep_sample(app_t *a, uint32_t t_us, const app_sample_t *sample);
+bool app_lockstep_receive(app_t *a);
+void app_lockstep_apply(app_t *a, int16_t duty_out[2]);
 /* Simulations: SIM_TRUTH, sent right after the TELEMETRY of the same t_us. */
 void app_send_sim_truth(app_t *a, const proto_sim_truth_t *truth);
 /* The configuration in effect. */

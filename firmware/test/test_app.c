@@ -380,6 +380,55 @@ static void test_limits(void)
 }
 
 /* The scenarios again, as wire frames through the whole application. */
+static void test_lockstep(void)
+{
+    app_t a;
+    mock_t m;
+    app_sample_t s = rest_sample();
+    sent_t out;
+
+    begin_case("lockstep: TELEMETRY before the command, the command over the same period");
+    setup(&a, &m, PROTO_VARIANT_QEMU, true);
+    size_t from = m.n;
+    app_lockstep_sample(&a, 1000, &s);
+    sent_frames(&m, from, &out);
+    CHECK(out.n == 1u && out.frames[0].type == PROTO_TELEMETRY, "one TELEMETRY first");
+    CHECK(!app_lockstep_receive(&a), "nothing queued yet");
+    CHECK(m.applies == 0, "nothing applied before the command");
+    /* A CONFIG is answered while the board waits, and is not the cue to go on. */
+    proto_config_t c;
+    wd_default_config(&c);
+    send_config(&a, 7, &c, 1000);
+    from = m.n;
+    CHECK(!app_lockstep_receive(&a), "a CONFIG is not a COMMAND");
+    sent_frames(&m, from, &out);
+    CHECK(out.n == 1u && out.frames[0].type == PROTO_CONFIG_ACK, "the CONFIG answered at once");
+    CHECK(m.applies == 0, "still nothing applied");
+    /* The COMMAND (stamped with the standing clock) is the cue. */
+    send_command(&a, 8, PROTO_FLAG_ENABLE | PROTO_FLAG_CLEAR_FAULTS, 1234, -4321, 1000);
+    CHECK(app_lockstep_receive(&a), "the COMMAND");
+    int16_t duty[2] = {0, 0};
+    app_lockstep_apply(&a, duty);
+    CHECK(duty[0] == 1234 && duty[1] == -4321 && m.applied[0] == 1234 && m.applies == 1,
+          "the answer to this period's TELEMETRY drives this period");
+    /* The next TELEMETRY reports the command applied. */
+    from = m.n;
+    app_lockstep_sample(&a, 2000, &s);
+    sent_frames(&m, from, &out);
+    proto_telemetry_t tm;
+    CHECK(out.n == 1u && proto_unpack_telemetry(out.frames[0].body, out.frames[0].body_len, &tm),
+          "TELEMETRY at 2000");
+    CHECK(tm.t_us == 2000u && tm.last_cmd_seq == 8u && (tm.status & PROTO_ST_ENABLED) != 0u,
+          "reports command 8, enabled");
+    /* No command for longer than the watchdog (5 ms of board time): the tick at the period
+     * start trips it, before the next TELEMETRY. */
+    app_lockstep_apply(&a, duty);
+    app_lockstep_sample(&a, 7000, &s);
+    app_lockstep_apply(&a, duty);
+    CHECK((a.wd.status & PROTO_ST_WATCHDOG) != 0u && duty[0] == 0 && duty[1] == 0,
+          "watchdog after 5 ms without a command: motors off");
+}
+
 static void test_scenarios_through_app(void)
 {
     for (size_t k = 0; k < VEC_COUNT(VEC_WATCHDOG); k++) {
@@ -473,5 +522,6 @@ int main(void)
     test_sim_reset();
     test_limits();
     test_scenarios_through_app();
+    test_lockstep();
     return finish("test_app");
 }

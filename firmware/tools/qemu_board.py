@@ -73,7 +73,7 @@ def build_image(build_dir, jobs=2, target='qemu', env=None, timeout_s=300):
     jobs : int
         Parallel jobs for make.
     target : str
-        ``'qemu'``, ``'nucleo'`` or ``'all'``.
+        ``'qemu'``, ``'qemu-lockstep'``, ``'nucleo'`` or ``'all'``.
     env : dict, optional
         Environment for make.
     timeout_s : float
@@ -82,7 +82,7 @@ def build_image(build_dir, jobs=2, target='qemu', env=None, timeout_s=300):
     Returns
     -------
     str
-        Path of build_dir/qemu/solartrack.elf (or of the Nucleo image for 'nucleo').
+        Path of build_dir/qemu/solartrack.elf (or of the Nucleo or the lockstep image).
 
     Raises
     ------
@@ -92,7 +92,7 @@ def build_image(build_dir, jobs=2, target='qemu', env=None, timeout_s=300):
     """
     subprocess.run(['make', '-C', FIRMWARE_DIR, f'-j{jobs}', target, f'BUILD={build_dir}'],
                    check=True, capture_output=True, text=True, env=env, timeout=timeout_s)
-    image = 'nucleo' if target == 'nucleo' else 'qemu'
+    image = target if target in ('nucleo', 'qemu-lockstep') else 'qemu'
     return os.path.join(build_dir, image, 'solartrack.elf')
 
 

@@ -56,6 +56,26 @@ def qemu_elf():
             pytest.fail(f'QEMU image build failed:\n{error.stdout}\n{error.stderr}')
 
 
+@pytest.fixture(scope='session')
+def qemu_lockstep_elf():
+    """
+    Build the QEMU lockstep image (``make qemu-lockstep``) and return its path.
+
+    Returns
+    -------
+    str
+        firmware/build/pytest/qemu-lockstep/solartrack.elf.
+
+    """
+    harness.require_tools(harness.qemu_board.ARM_GCC, harness.qemu_board.QEMU, 'make')
+    build = os.path.join(harness.BUILD_DIR, 'pytest')
+    with harness.build_lock('pytest'):
+        try:
+            return harness.qemu_board.build_image(build, target='qemu-lockstep')
+        except subprocess.CalledProcessError as error:
+            pytest.fail(f'QEMU lockstep image build failed:\n{error.stdout}\n{error.stderr}')
+
+
 @pytest.fixture
 def qemu_pty(qemu_elf):
     """

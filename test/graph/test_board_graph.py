@@ -16,7 +16,13 @@ board's clock steps on each command, so the runs are deterministic.
 - injected faults (corrupted bytes both ways, dropped frames, garbage, a disconnect) are
   detected and counted, the board's watchdog trips while the link is down and the bridge
   re-enables it when the link returns; every frame either side accepted is one the other side
-  sent (frame logs).
+  sent (frame logs);
+- a stuck encoder: the mount starts 0.05 rad off the reference in azimuth and the board's
+  azimuth count freezes at 0.1 s while the controller slews it; the bridge's back-EMF check
+  (the motor's voltage and current say the joint turns, its count stands still) declares an
+  encoder fault within its 0.3 s window and the board gets only the safe command from then
+  on. (During tracking the joints turn a count a minute: a frozen count is then
+  indistinguishable from a still mount, docs/hardware.md section 4.)
 """
 
 import json
@@ -120,3 +126,29 @@ def test_faults_are_detected_handled_and_no_bad_frame_is_accepted(run_up, tmp_pa
     sent_commands = {tuple(f[1:5]) for f in _log(bridge_log) if f[0] == 'tx'}
     taken = [tuple(f[1:5]) for f in _log(board_log) if f[0] == 'cmd']
     assert taken and all(c in sent_commands for c in taken)
+
+
+def test_a_stuck_encoder_is_detected_and_the_motors_are_stopped(run_up, tmp_path):
+    board_log = tmp_path / 'board-frames.log'
+    stuck_at_s, check_s = 0.1, 0.3           # the fault; the bridge's encoder_check_s default
+    # The reference's pose at 12:00 is (pi, 1.3177) rad; the mount starts 0.05 rad short.
+    run = run_up('--plant', 'board', '--controller', 'pid', '--case', 'undisturbed',
+                 '--start', '12:00', '--duration', '1.5', '--settle', '1',
+                 '--param', 'stm32_bridge.sim_start=none',
+                 '--board-arg=--initial-position-rad', f'--board-arg={math.pi - 0.05}',
+                 '--board-arg=1.3177', f'--board-arg=--fault=stuck_encoder@{stuck_at_s}-2:0',
+                 f'--board-arg=--log={board_log}', record=False)
+    assert run.returncode == 0, run.explain()
+    bridge = _diag(run.summary, 'stm32_bridge')
+    assert bridge['encoder fault'] == 'True' and int(bridge['count encoder_fault']) == 1
+    # One COMMAND a period (lockstep): its index is the period. Enabled while the count moved,
+    # the safe command (ENABLE cleared, both half-bridges low) from the detection on.
+    flags = [int(f[2]) for f in _log(board_log) if f[0] == 'cmd']
+    assert len(flags) >= 1400
+    first_safe = next(i for i, f in enumerate(flags) if not f & 1)
+    print('first safe command at period', first_safe)
+    assert all(f & 1 for f in flags[:int(stuck_at_s * 1000)])
+    # Declared check_s after the count last changed (at or just before the freeze; measured:
+    # period 376), never before the freeze, and within the window (+ 50 periods of slack).
+    assert stuck_at_s * 1000 < first_safe <= (stuck_at_s + check_s) * 1000 + 50
+    assert not any(f & 1 for f in flags[first_safe:])

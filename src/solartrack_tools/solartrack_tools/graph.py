@@ -54,7 +54,12 @@ class NodePlan:
 
 _CLASSES = {'recorder': 'RecorderNode', 'metrics': 'MetricsNode',
             'sun_reference': 'SunReferenceNode', 'controller': 'ControllerNode',
-            'plant': 'PlantNode', 'stm32_bridge': 'Stm32BridgeNode'}
+            'plant': 'PlantNode', 'stm32_bridge': 'Stm32BridgeNode',
+            'supervisor': 'SupervisorNode'}
+
+#: With a supervisor the sun reference publishes here and the supervisor publishes the
+#: reference the controller follows (docs/operations.md).
+SUN_TRAJECTORY_TOPIC = '/solartrack/sun_trajectory'
 
 #: Process layouts: every node a process, or the plant and the controller in one container
 #: process (docs/graph.md, "Process layout").
@@ -115,7 +120,7 @@ def run_metadata(scenario, mode, layout, duration_s):
 
 
 def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
-         layout='processes', plant='sim', port=None):
+         layout='processes', plant='sim', port=None, supervisor=False):
     """
     Plan the graph of a scenario.
 
@@ -138,9 +143,14 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
     plant : str
         ``'sim'``: the plant node; ``'board'``: the bridge node to a virtual board
         (``solartrack board``, which ``solartrack up`` starts on a pty); ``'stm32'``: the
-        bridge node to a board on ``port`` (realtime only).
+        bridge node to a board on ``port`` (a real board in realtime; lockstep only with a
+        simulated board whose clock is the loop's, e.g. the firmware's QEMU lockstep image:
+        the bridge refuses a hardware board in lockstep).
     port : str, optional
         The bridge's serial port (the virtual board's pty link with ``'board'``).
+    supervisor : bool
+        Put the supervisor node between the sun reference and the controller (modes, stow,
+        operator moves; docs/operations.md).
 
     Returns
     -------
@@ -154,8 +164,6 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
         raise ValueError(f'layout={layout!r} must be one of {list(LAYOUTS)}')
     if plant not in PLANTS:
         raise ValueError(f'plant={plant!r} must be one of {list(PLANTS)}')
-    if plant == 'stm32' and mode != 'realtime':
-        raise ValueError('plant=stm32: a real board runs in realtime (mode=realtime)')
     if plant != 'sim' and layout != 'processes':
         raise ValueError('the bridge runs in a process of its own (layout=processes)')
     if plant != 'sim' and scenario.warmup_s:
@@ -188,7 +196,13 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                               end_solar_h=scenario.end_h,
                               time_base='table' if lockstep else 'now',
                               start_delay_s=0.0 if lockstep else (
-                                  REALTIME_START_DELAY_S + scenario.warmup_s))))
+                                  REALTIME_START_DELAY_S + scenario.warmup_s),
+                              **({'trajectory_topic': SUN_TRAJECTORY_TOPIC} if supervisor
+                                 else {}))))
+    if supervisor:
+        nodes.append(NodePlan('supervisor', 'solartrack_tools', 'supervisor',
+                              'solartrack_tools.nodes.supervisor', dict(
+                                  sim_time, sun_trajectory_topic=SUN_TRAJECTORY_TOPIC)))
     nodes.append(NodePlan('controller', 'solartrack_control', 'controller',
                           'solartrack_control.nodes.controller', dict(
                               sim_time, algorithm=scenario.controller,

@@ -442,6 +442,13 @@ class Stm32BridgeNode(Node):
                                  f'{info.protocol}, this bridge {p.VERSION}: not enabling',
                                  diagnostics.ERROR)
             return
+        if self.lockstep and info.variant == p.VARIANT_HARDWARE:
+            # A real board's clock is the wall clock: it neither waits for a command nor
+            # stands still, so its stamps cannot be the graph's lockstep time.
+            self.problems.report('lockstep_hardware', 'mode=lockstep needs a simulated board '
+                                 "(its clock is the loop's); this one is hardware: use "
+                                 'mode=realtime. Not enabling', diagnostics.ERROR)
+            return
         first = self.info is None
         self.info = info
         if first:
