@@ -18,11 +18,13 @@ export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-10}
 unset ROS_LOCALHOST_ONLY ROS_STATIC_PEERS ROS_DISCOVERY_SERVER
 export ROS_PYTHON_CHECK_FIELDS=1
 
-# pytest-xdist spreads the tests over the cores (at most 4; SOLARTRACK_TEST_WORKERS=0 runs them
-# in this process). The ROS fixtures lock their domain ids across processes, so workers never
-# share a domain.
+# pytest-xdist spreads the tests over the cores: one worker more than there are cores (at most
+# 4; SOLARTRACK_TEST_WORKERS=0 runs them in this process), since a graph test waits for its
+# nodes' discovery part of the time (measured on 2 cores, the eight graph-equivalence tests:
+# 111 s with 2 workers at 74 % CPU, 85 s with 3 at 96 %). The ROS fixtures lock their domain
+# ids across processes, so workers never share a domain.
 cores=$(nproc 2>/dev/null || echo 1)
-workers=${SOLARTRACK_TEST_WORKERS:-$(( cores < 4 ? cores : 4 ))}
+workers=${SOLARTRACK_TEST_WORKERS:-$(( cores + 1 < 4 ? cores + 1 : 4 ))}
 # Tests marked `solo` measure wall-clock timing (a realtime 1 kHz graph): they run alone,
 # after the parallel part, so no other test competes for the two cores.
 "$venv/bin/python" -m pytest -n "$workers" -m 'not solo' --durations=20 "$@"

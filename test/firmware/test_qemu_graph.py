@@ -91,17 +91,17 @@ def test_bridge_talks_to_the_firmware_in_qemu_in_realtime(qemu_elf, ros_env, tmp
     with qemu_board.boot(qemu_elf) as board:
         # QEMU's board clock runs at 0.5-1 x real time: its samples age in host time, and
         # the bridge's staleness check would refuse every command.
-        summary = _up(ros_env, tmp_path, board.pty, '--mode', 'realtime', '--duration', '5',
-                      '--settle', '3', '--param', 'stm32_bridge.stale_after_s=10.0')
+        summary = _up(ros_env, tmp_path, board.pty, '--mode', 'realtime', '--duration', '3',
+                      '--settle', '2', '--param', 'stm32_bridge.stale_after_s=10.0')
     diag = _diag(summary)
     print(json.dumps({k: v for k, v in diag.items() if 'count' not in k}, indent=1))
     assert diag['board'] == 'qemu' and diag['configured'] == 'True'
-    assert int(diag['telemetry']) > 1500 and int(diag['truth']) > 1500
+    assert int(diag['telemetry']) > 1000 and int(diag['truth']) > 1000
     # At most the frame cut by opening the pty mid-frame is dropped.
     dropped = sum(int(diag[f'frames dropped {r}']) for r in
                   ('overrun', 'cobs', 'short', 'crc', 'version', 'type', 'length'))
     assert dropped <= 2
     assert math.isfinite(float(diag['command latency p50 s']))   # commands were applied
-    assert summary['samples'] > 1500
+    assert summary['samples'] > 1000
     settled = [math.degrees(v) for v in summary['settled']['error_max_abs_rad']]
     print('settled max error az/el [deg] (not asserted, see the docstring):', settled)

@@ -4,9 +4,10 @@ The live graph in lockstep computes the offline engine's numbers (issue 7, "What
 Each controller in both of the paper's cases runs the paper's scenario (day 93 at 19.12 N,
 99.12 W, Cooper, the plant of Eq. (38), the joint encoders) across noon as a graph of separate
 nodes, and the metrics the metrics node integrated from the messages must equal, bit for bit,
-those of ``solartrack simulate`` (solartrack_tools.engine) over the same window: 30 s for the
-adaptive ADRC, 20 s for the three baselines (the suite's time budget: a 60 s graph run costs
-about 30 s here; ``benchmarks/bench_graph.py --equivalence`` runs all eight for 60 s). The
+those of ``solartrack simulate`` (solartrack_tools.engine) over the same window: 20 s for the
+adaptive ADRC (80 of its 0.25 s estimation windows), 10 s for the three baselines (the suite's
+time budget: a 60 s graph run costs about 30 s here; ``benchmarks/bench_graph.py
+--equivalence`` runs all eight for 60 s). The
 plant and the controller share a container process here (``--layout composed``: three times
 real time instead of 1.8 times); test_graph_bag.py checks the one-process-per-node layout
 message by message.
@@ -24,7 +25,7 @@ FIELDS = ('error_rms_rad', 'error_max_abs_rad', 'pointing_error_rms_rad',
           'pointing_error_max_rad', 'estimation_index')
 
 
-DURATION_S = {'aadrc': 30, 'assc': 20, 'ladrc': 20, 'pid': 20}
+DURATION_S = {'aadrc': 20, 'assc': 10, 'ladrc': 10, 'pid': 10}
 
 
 @pytest.mark.parametrize('case', ['undisturbed', 'disturbed'])

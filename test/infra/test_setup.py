@@ -185,10 +185,10 @@ def test_constraints_are_the_frozen_closure_of_the_venv(repo_root, tmp_path):
 
 @pytest.mark.slow
 def test_demo_runs(repo_root, ros_env, tmp_path):
-    # The main job end to end on a 30 s window (12:00 to 12:00.5; the README's runs two
+    # The main job end to end on a 12 s window (12:00 to 12:00.2; the README's runs two
     # minutes): the live graph recorded, the offline runs, the report of all nine bags.
     env = dict(ros_env, SOLARTRACK_DEMO_OUT=str(tmp_path / 'demo'),
-               SOLARTRACK_DEMO_START='12:00', SOLARTRACK_DEMO_END='12:00.5')
+               SOLARTRACK_DEMO_START='12:00', SOLARTRACK_DEMO_END='12:00.2')
     result = subprocess.run([os.path.join(repo_root, 'scripts', 'demo.sh')], env=env,
                             capture_output=True, text=True, timeout=300, cwd=repo_root)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]

@@ -28,7 +28,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 from solartrack_ephemeris import cooper, geometry, kernel, quintic
 from solartrack_ephemeris import layout as lo
 from solartrack_ephemeris.errors import BuildError, ConfigError, InputError
@@ -442,6 +441,9 @@ def _true_sun_vector(config, t0_ns, t_s):
                else config.delta_t_s)
     vec = spa.sun_vector(t0_s + samples_s, config.latitude_rad, config.longitude_rad,
                          config.elevation_m, delta_t)
+    # Imported here: scipy.interpolate costs every node 0.2-0.35 s at start, and only the
+    # builders of tables need it.
+    from scipy.interpolate import make_interp_spline
     spline = make_interp_spline(samples_s, vec, k=5, axis=0)
     return spline(t_s), spline(t_s, 1), spline(t_s, 2)
 
@@ -629,6 +631,7 @@ def _crossings(t_s, elevation, horizon):
 
 def _sun_vector_coeffs(t_s, vec, h):
     """Return per-segment quintic coefficients (n, 3, 6) of an interpolating quintic spline."""
+    from scipy.interpolate import make_interp_spline
     spline = make_interp_spline(t_s, vec, k=5, axis=0)
     starts = t_s[:-1]
     derivatives = np.stack([spline(starts, k) for k in range(quintic.N_COEFFS)], axis=-1)
