@@ -25,8 +25,8 @@ import time
 from solartrack_tools.errors import ArgumentError
 
 #: Order in which the nodes are stopped: the source of data first, the recorder last.
-STOP_ORDER = ('plant', 'stm32_bridge', 'plant+controller', 'controller', 'sun_reference',
-              'metrics', 'recorder', 'board')
+STOP_ORDER = ('plant', 'stm32_bridge', 'plant+controller', 'controller', 'supervisor',
+              'sun_reference', 'metrics', 'recorder', 'board')
 
 
 def add_arguments(parser):
@@ -42,7 +42,9 @@ def add_arguments(parser):
     parser.add_argument('--plant', default='sim', choices=('sim', 'board', 'stm32'),
                         help='sim: the simulated plant node (default); board: the STM32 '
                              'bridge to a virtual board on a pty (solartrack board, started '
-                             'here); stm32: the bridge to a real board on --port (realtime)')
+                             'here); stm32: the bridge to a board on --port (a real board '
+                             'in realtime; in lockstep a simulated board whose clock is the '
+                             "loop's, e.g. the firmware's QEMU lockstep image)")
     parser.add_argument('--port', metavar='DEVICE',
                         help="--plant stm32: the board's serial port, e.g. /dev/ttyACM0")
     parser.add_argument('--board-arg', action='append', default=[], metavar='ARG',
@@ -57,6 +59,9 @@ def add_arguments(parser):
     parser.add_argument('--layout', default='processes', choices=('processes', 'composed'),
                         help='a process per node (default), or the plant and the controller '
                              'in one container process (faster lockstep, docs/graph.md)')
+    parser.add_argument('--supervisor', action='store_true',
+                        help='put the supervisor between the sun reference and the controller '
+                             '(modes, wind and night stow, operator moves; docs/operations.md)')
     parser.add_argument('--record', metavar='DIR',
                         help='record every topic of the graph into this bag directory')
     parser.add_argument('--config', metavar='YAML', help='scenario file, as for simulate')
@@ -298,7 +303,7 @@ def run(args):
     try:
         the_plan = graph.plan(scenario, args.mode, args.duration,
                               str(record) if record else None, layout=args.layout,
-                              plant=args.plant, port=port)
+                              plant=args.plant, port=port, supervisor=args.supervisor)
     except ValueError as error:
         raise ArgumentError('--duration' if 'duration' in str(error) else '--plant',
                             str(error)) from None
