@@ -34,6 +34,7 @@ SUBCOMMANDS = (
     ('sun', 'solartrack_ephemeris.cli'),
     ('simulate', 'solartrack_tools.simulate'),
     ('compare', 'solartrack_tools.compare'),
+    ('sweep', 'solartrack_tools.sweep.command'),
     ('up', 'solartrack_tools.up'),
     ('record', 'solartrack_tools.record'),
     ('play', 'solartrack_tools.play'),

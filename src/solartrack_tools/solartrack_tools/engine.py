@@ -8,7 +8,8 @@ One tick (docs/sim.md, section 1; the same order the 1 kHz graph runs):
 3. controller kernel on [q_meas, q*, q*', q*''] -> saturated command u_k;
 4. actuator: command -> applied joint torque, voltage, current, supply power;
 5. disturbances: Chen load (at the plant's level) and wind torque;
-6. metrics integrated at full rate (solartrack_tools.metrics);
+6. metrics integrated at full rate (solartrack_tools.metrics), with the collector loss
+   DNI (1 - cos p) from a clear-sky DNI table of the window (solartrack_tools.irradiance);
 7. a log row every ``decimation`` ticks (the state at t_k and everything computed from it);
 8. plant RK4 over [t_k, t_k+1] with the inputs held (ZOH), then the disturbance states.
 
@@ -245,11 +246,36 @@ def assemble(scenario):
         'ref_p': np.ascontiguousarray(table.params, dtype=np.float64),
         'ref_c': np.ascontiguousarray(table.coeffs, dtype=np.float64),
         'ctl_p': controller_config.params(),
+        'dni_p': dni_table(table, scenario),
     }
     arrays.update(setup.arrays)
     return Assembly(scenario, table, controller_config, setup.plant_config,
                     setup.actuator_config, setup.encoder_config, setup.chen_config,
                     setup.wind_config, spec.kind_id, arrays)
+
+
+def dni_table(table, scenario):
+    """
+    Return the clear-sky DNI table of a run's window at the reference table's site.
+
+    Parameters
+    ----------
+    table : solartrack_ephemeris.ReferenceTable
+        The run's reference table (site and UTC start).
+    scenario : Scenario
+        The run (its window length).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[step_s, DNI every step_s...]`` (solartrack_tools.irradiance). [s, W/m^2]
+
+    """
+    from solartrack_tools.irradiance import clear_sky_dni_table
+
+    config = table.config
+    return clear_sky_dni_table(config.latitude_rad, config.longitude_rad, table.t0_ns,
+                               scenario.n_steps * scenario.dt_s, config.elevation_m)
 
 
 def table_end_h(scenario):
@@ -282,6 +308,7 @@ class RunState(NamedTuple):
     acc: np.ndarray         # metrics accumulator
     faults: np.ndarray      # int64[1]: bit field of every fault seen
     tau_prev: np.ndarray    # torque applied over the last sample run (zero at the start)
+    loss: np.ndarray        # collector-loss accumulator (metrics.N_LOSS) [J/m^2]
 
 
 def initial_state(assembly):
@@ -315,7 +342,7 @@ def initial_state(assembly):
             else np.zeros(sc.N_STATE))
     wind = np.zeros(sw.N_STATE)
     return RunState(x, ctl, chen, wind, np.zeros(mt.N_ACC), np.zeros(1, dtype=np.int64),
-                    np.zeros(2))
+                    np.zeros(2), np.zeros(mt.N_LOSS))
 
 
 @numba.njit(cache=True, error_model='numpy')
@@ -332,7 +359,7 @@ def _controller_step(kind, p, s, inputs, dt_s, out):
 def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, dt_ns, decimation, settle_s, use_chen,
                      use_wind, ref_p, ref_c, enc_p, ctl_p, act_p, plant_p, chen_p, wind_p,
                      x, ctl, chen, wind, acc, faults, tau_prev, enc_normals, wind_normals,
-                     log):
+                     log, dni_p, loss):
     """
     Run `n_steps` ticks from tick `k0`, updating the state arrays in place.
 
@@ -341,7 +368,8 @@ def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, dt_ns, decimation, settle_
     The plant side of each tick is solartrack_sim.tick's kernels, the plant node's code.
 
     Ticks k < 0 are the warm-up: the reference table holds its first value there, and nothing
-    is logged or integrated. From k = 0 on, every tick is integrated into `acc`, and a log row
+    is logged or integrated. From k = 0 on, every tick is integrated into `acc` (and the
+    collector loss, with the DNI of `dni_p`, into `loss`), and a log row
     is taken where k % decimation == 0 and at k = k_last. Returns the number of log rows
     written. A plant status other than OK stops the chunk early; the caller reads the fault
     bits.
@@ -394,6 +422,7 @@ def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, dt_ns, decimation, settle_
             x_hat[i] = out[cl.OUT_X_HAT + i]
         if k >= 0:
             mt.accumulate_kernel(acc, dt_s, t_s, settle_s, x, q_ref, x_hat, terms)
+            mt.dni_loss_kernel(loss, dt_s, t_s, settle_s, x, q_ref, mt.dni_at_kernel(dni_p, t_s))
         if k >= 0 and (k % decimation == 0 or k == k_last) and rows < log.shape[0]:
             row = log[rows]
             row[L_STEP] = k
@@ -456,6 +485,7 @@ class RunResult(NamedTuple):
     steps: int              # ticks run
     wall_s: float           # wall time of the loop
     log: Optional[np.ndarray]  # all log rows when no sink was given
+    dni_loss_wh_m2: tuple = (math.nan, math.nan)  # collector loss (whole, settled) [Wh/m^2]
 
 
 def run(scenario, sink=None, progress=None, clock=None):
@@ -507,7 +537,7 @@ def run(scenario, sink=None, progress=None, clock=None):
             use_wind,
             a['ref_p'], a['ref_c'], a['enc_p'], a['ctl_p'], a['act_p'], a['plant_p'],
             a['chen_p'], a['wind_p'], st.x, st.ctl, st.chen, st.wind, st.acc, st.faults,
-            st.tau_prev, enc_normals, wind_normals, log)
+            st.tau_prev, enc_normals, wind_normals, log, a['dni_p'], st.loss)
         if st.faults[0] & FAULT_PLANT:
             raise EngineError(f'{sc_.name}: the plant integration failed in the chunk from '
                               f't = {k * sc_.dt_s:.3f} s (state {st.x.tolist()})')
@@ -539,4 +569,4 @@ def run(scenario, sink=None, progress=None, clock=None):
     full_log = None if sink is not None else (np.concatenate(logs) if logs
                                               else np.empty((0, N_LOG)))
     return RunResult(sc_, mt.decode(st.acc), mt.decode(st.acc, 1), st.acc.copy(),
-                     int(st.faults[0]), k, wall, full_log)
+                     int(st.faults[0]), k, wall, full_log, mt.decode_loss(st.loss))

@@ -13,9 +13,13 @@ Definitions (docs/design.md, "Energy"; paper Section 4.2):
   (solartrack_ephemeris.geometry.pointing_error_kernel, precise for tiny angles);
 - estimation index J = integral of ||x - x_hat||^2 dt (Section 4.2, Fig. 9);
 - control effort integral u^2 dt, mechanical energy integral |u qdot| dt, electrical energy
-  integral P_supply dt, per actuator.
+  integral P_supply dt, per actuator;
+- collector loss from pointing error: integral DNI (1 - cos p) dt with the clear-sky direct
+  normal irradiance DNI of the site (pvlib's Ineichen model, solartrack_tools.irradiance), in
+  Wh/m^2 (not in the paper).
 """
 
+import math
 from typing import NamedTuple
 
 import numba
@@ -152,3 +156,93 @@ def decode(acc, block=0):
         mechanical_energy_j=a[..., ACC_MECH:ACC_MECH + 2].copy(),
         electrical_energy_j=a[..., ACC_ELEC:ACC_ELEC + 2].copy(),
     )
+
+
+# Collector loss from pointing error (not part of the paper): a separate two-value accumulator,
+# [whole window, settled], of integral DNI (1 - cos p) dt, so that the accumulator above (the
+# layout of the bags' log rows and of the metrics node) is unchanged.
+N_LOSS = 2
+
+
+@numba.njit(cache=True, error_model='numpy')
+def dni_at_kernel(dni_p, t_s):
+    """
+    Interpolate a clear-sky DNI table linearly at a time of the window.
+
+    Parameters
+    ----------
+    dni_p : numpy.ndarray
+        Table ``[step_s, v_0, v_1, ...]``: DNI every ``step_s`` from the window's start
+        (solartrack_tools.irradiance.clear_sky_dni_table); held beyond its ends. [s, W/m^2]
+    t_s : float
+        Time since the start of the window. [s]
+
+    Returns
+    -------
+    float
+        Direct normal irradiance. [W/m^2]
+
+    """
+    n = dni_p.shape[0] - 1
+    if n <= 0:
+        return 0.0
+    x = t_s / dni_p[0]
+    if x <= 0.0:
+        return dni_p[1]
+    i = int(x)
+    if i >= n - 1:
+        return dni_p[n]
+    f = x - i
+    return dni_p[1 + i] * (1.0 - f) + dni_p[2 + i] * f
+
+
+@numba.njit(cache=True, error_model='numpy')
+def dni_loss_kernel(loss, dt_s, t_s, settle_s, x_true, q_ref, dni_w_m2):
+    """
+    Integrate one sample of the collector loss DNI (1 - cos p) into `loss`, in place.
+
+    1 - cos p is computed as 2 sin^2(p / 2), exact for the tiny pointing errors of tracking.
+
+    Parameters
+    ----------
+    loss : numpy.ndarray
+        float64[N_LOSS]: whole window, settled part. [J/m^2]
+    dt_s : float
+        Sample time. [s]
+    t_s : float
+        Time of the sample since the start of the window. [s]
+    settle_s : float
+        Start of the settled part. [s]
+    x_true : numpy.ndarray
+        True state (4,); its angles are the pointing direction. [rad]
+    q_ref : numpy.ndarray
+        Joint reference (2,), the sun's direction. [rad]
+    dni_w_m2 : float
+        Clear-sky direct normal irradiance at the sample. [W/m^2]
+
+    """
+    p = pointing_error_kernel(x_true[0], x_true[1], q_ref[0], q_ref[1])
+    s = math.sin(0.5 * p)
+    d = dni_w_m2 * 2.0 * s * s * dt_s
+    loss[0] += d
+    if t_s >= settle_s:
+        loss[1] += d
+
+
+def decode_loss(loss):
+    """
+    Return the collector losses of a loss accumulator in Wh/m^2.
+
+    Parameters
+    ----------
+    loss : numpy.ndarray
+        float64[N_LOSS] (:func:`dni_loss_kernel`). [J/m^2]
+
+    Returns
+    -------
+    tuple of float
+        (whole window, settled part). [Wh/m^2]
+
+    """
+    a = np.asarray(loss, dtype=np.float64)
+    return float(a[0]) / 3600.0, float(a[1]) / 3600.0

@@ -310,12 +310,35 @@ def run_one(scenario, bag_dir, progress=None, decimations=None):
     with RunBag(bag_dir, assembly, decimations=decimations) as bag:
         result = engine.run(assembly, sink=bag, progress=progress)
     wall = time.perf_counter() - t0
+    return {'name': scenario.name, 'bag': str(bag_dir), 'wall_s': wall,
+            **metrics_summary(result, wall)}
+
+
+def metrics_summary(result, wall_s):
+    """
+    Return the metrics of one engine run as the plain values of summary.json.
+
+    Parameters
+    ----------
+    result : solartrack_tools.engine.RunResult
+        The run.
+    wall_s : float
+        Wall time of the whole run (tables, loop, bag). [s]
+
+    Returns
+    -------
+    dict
+        Loop time, steps, faults, speed and every metric (SI; per-axis lists).
+
+    """
+    scenario = result.scenario
     m = result.metrics
     ms = result.metrics_settled
+    loss, loss_settled = result.dni_loss_wh_m2
     return {
-        'name': scenario.name, 'bag': str(bag_dir), 'wall_s': wall, 'loop_s': result.wall_s,
+        'loop_s': result.wall_s,
         'steps': result.steps, 'faults': result.faults,
-        'sim_s_per_wall_s': result.steps * scenario.dt_s / max(wall, 1e-9),
+        'sim_s_per_wall_s': result.steps * scenario.dt_s / max(wall_s, 1e-9),
         'error_rms_rad': m.error_rms_rad.tolist(),
         'error_max_abs_rad': m.error_max_abs_rad.tolist(),
         'pointing_error_rms_rad': float(m.pointing_error_rms_rad),
@@ -324,6 +347,8 @@ def run_one(scenario, bag_dir, progress=None, decimations=None):
         'control_effort_nm2_s': m.control_effort_nm2_s.tolist(),
         'mechanical_energy_j': m.mechanical_energy_j.tolist(),
         'electrical_energy_j': m.electrical_energy_j.tolist(),
+        # Clear-sky DNI x (1 - cos pointing error), integrated (solartrack_tools.irradiance).
+        'dni_loss_wh_m2': loss,
         # A run shorter than the settling time has no settled samples: null, not 0 or NaN.
         'settled': {
             'from_s': scenario.settle_s,
@@ -332,6 +357,7 @@ def run_one(scenario, bag_dir, progress=None, decimations=None):
             'error_max_abs_rad': ms.error_max_abs_rad.tolist() if ms.samples else None,
             'pointing_error_rms_rad': float(ms.pointing_error_rms_rad) if ms.samples else None,
             'pointing_error_max_rad': float(ms.pointing_error_max_rad) if ms.samples else None,
+            'dni_loss_wh_m2': loss_settled if ms.samples else None,
         },
     }
 
