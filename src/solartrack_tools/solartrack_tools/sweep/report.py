@@ -9,8 +9,9 @@ The report of a study: ``solartrack sweep report DIR`` writes DIR/report/.
   settled max pointing error is within ``error_bound_deg``, the one with the least electrical
   energy (seasons by day of year: Dec-Feb, Mar-May, Jun-Aug, Sep-Nov, named for the northern
   hemisphere).
-- **Sensitivity** of each metric to each varied numeric parameter: Spearman's rank
-  correlation within each controller (a monotone effect of +-1, none 0), ``sensitivity.png``.
+- **Sensitivity** of each metric to each varied numeric parameter (each component of a
+  list-valued one, ``aadrc.k_poles_rad_s[1]``): Spearman's rank correlation within each
+  controller (a monotone effect of +-1, none 0), ``sensitivity.png``.
 
 PNG figures (matplotlib, Agg), ``index.html`` and ``report.md`` with the same content, and
 ``pareto.csv``, ``best.csv``, ``sensitivity.csv``.
@@ -108,9 +109,32 @@ def spearman(x, y):
     return float(np.corrcoef(rx, ry)[0, 1])
 
 
-def _numeric_axes(frame, axes):
+def _expand_lists(frame, axes):
+    """Add a column ``axis[i]`` per component of an axis whose values are lists of numbers."""
     out = []
     for axis in axes:
+        out.append(axis)
+        if axis not in frame.columns or frame[axis].dtype.kind in 'fiub':
+            continue
+        try:
+            values = [json.loads(v) if isinstance(v, str) else None for v in frame[axis]]
+        except ValueError:
+            continue
+        lists = [v for v in values if v is not None]
+        if not lists or not all(isinstance(v, list) and len(v) == len(lists[0])
+                                and all(isinstance(x, (int, float)) for x in v)
+                                for v in lists):
+            continue
+        for i in range(len(lists[0])):
+            frame[f'{axis}[{i}]'] = [float(v[i]) if v is not None else math.nan
+                                     for v in values]
+            out.append(f'{axis}[{i}]')
+    return out
+
+
+def _numeric_axes(frame, axes):
+    out = []
+    for axis in _expand_lists(frame, axes):
         column = axis if axis in frame.columns else None
         if column is None or axis in ('controller', 'case'):
             continue
