@@ -120,3 +120,17 @@ def test_a_lost_worker_is_retried_on_a_process_cluster(tmp_path):
     row = table[table['controller'] == 'pid'].iloc[0]
     assert row['pointing_error_max_rad'] == direct['pointing_error_max_rad']
     assert row['worker_rss_bytes'] > 10e6
+
+
+def test_selected_points_keep_their_bags(tmp_path, threads_client):
+    from solartrack_bag.reader import read_run_metadata
+
+    study = spec.parse({'base': dict(BASE), 'grid': {'controller': ['pid', 'ladrc']},
+                        'bags': [{'controller': 'pid'}]})
+    ex.execute(study, tmp_path, threads_client, 'v', quiet=True)
+    table = store.read(tmp_path).set_index('controller')
+    assert pd.isna(table.loc['ladrc', 'bag'])
+    bag = table.loc['pid', 'bag']
+    assert bag.startswith(str(tmp_path / 'bags' / 'pid-undisturbed-'))
+    assert (tmp_path / 'bags').is_dir() and len(list((tmp_path / 'bags').iterdir())) == 1
+    assert read_run_metadata(bag)['scenario']['controller'] == 'pid'
