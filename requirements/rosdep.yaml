@@ -33,3 +33,17 @@ python3-cobs-pip:
   ubuntu:
     pip:
       packages: [cobs]
+python3-dask-distributed-pip:
+  debian:
+    pip:
+      packages: ['dask[distributed,diagnostics]']
+  ubuntu:
+    pip:
+      packages: ['dask[distributed,diagnostics]']
+python3-pyarrow-pip:
+  debian:
+    pip:
+      packages: [pyarrow]
+  ubuntu:
+    pip:
+      packages: [pyarrow]

@@ -21,6 +21,8 @@
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-dask-distributed-pip</exec_depend>
+  <exec_depend>python3-pyarrow-pip</exec_depend>
 
   <!-- The packages whose cores this one drives. -->
   <exec_depend>solartrack_ephemeris</exec_depend>
