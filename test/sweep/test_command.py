@@ -30,5 +30,5 @@ def test_dry_run_of_the_issue_example(tmp_path):
                     'grid: {controller: [aadrc, pid], day_of_year: [93, 180]}\n')
     result = _run(str(spec), '--out', str(tmp_path / 'out'), '--dry-run')
     assert result.returncode == 0, result.stderr
-    assert '8 points (controller, case, day_of_year), 0 already done, 8 to run' in result.stdout
+    assert '8 points (case, controller, day_of_year), 0 already done, 8 to run' in result.stdout
     assert result.stdout.count(' todo ') == 8

@@ -345,6 +345,8 @@ def parse(doc):
     if sources:
         names, rows = {'grid': _grid, 'list': _explicit, 'sample': _sample}[sources[0]](
             doc[sources[0]])
+    # A base list the spec's own points vary too is overridden by them, not multiplied.
+    base_axes = {k: v for k, v in base_axes.items() if k not in names}
     if base_axes:
         base_names, base_rows = _grid(base_axes)
         names = base_names + [n for n in names if n not in base_names]
