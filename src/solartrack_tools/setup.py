@@ -29,5 +29,6 @@ setup(
     entry_points={'console_scripts': [
         'solartrack = solartrack_tools.cli:main',
         'metrics = solartrack_tools.nodes.metrics:main',
+        'supervisor = solartrack_tools.nodes.supervisor:main',
     ]},
 )

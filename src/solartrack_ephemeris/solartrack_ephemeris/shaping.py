@@ -276,7 +276,8 @@ def fit_bridge(t0_s, start, end_at, limits, check_positions=True):
     limits : Limits
         The limits.
     check_positions : bool
-        Also require the bridge to stay inside the soft position limits.
+        Also require the bridge to stay inside the soft position limits (or, where it starts
+        outside them, not to go further out).
 
     Returns
     -------
@@ -286,6 +287,10 @@ def fit_bridge(t0_s, start, end_at, limits, check_positions=True):
 
     """
     start = np.asarray(start, dtype=float)
+    # Starting outside the soft limits (a mount that fell in FAULT), a bridge may not go
+    # further out than where it starts.
+    limits = limits._replace(q_min_rad=tuple(np.minimum(limits.q_min_rad, start[:, 0])),
+                             q_max_rad=tuple(np.maximum(limits.q_max_rad, start[:, 0])))
     step = limits.step_s
     end = end_at(t0_s + step)
     if end is None:

@@ -30,6 +30,12 @@ PLANTS = ('sim', 'board', 'stm32')
 #: the sun reference's 10 Hz) need no finer clock, and the data carry exact stamps.
 LOCKSTEP_CLOCK_PERIOD_STEPS = 10
 
+#: Lockstep: the supervisor's /joint_states timeout (wall clock: sim time stops with the
+#: plant). Measured: one process per node, no pause of the graph above 35 ms in a 24 s
+#: scripted day; with --layout composed the graph paused 2-3 s after some reference
+#: changes (cause not found), which this timeout takes for a stalled plant. [s]
+LOCKSTEP_STALE_S = 2.0
+
 #: Realtime: the window starts this long after the sun reference node, time for the other
 #: nodes to start (their first command comes ~1-2 s after start here) and to hold the start
 #: pose before the window. [s]
@@ -202,7 +208,10 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
     if supervisor:
         nodes.append(NodePlan('supervisor', 'solartrack_tools', 'supervisor',
                               'solartrack_tools.nodes.supervisor', dict(
-                                  sim_time, sun_trajectory_topic=SUN_TRAJECTORY_TOPIC)))
+                                  sim_time, sun_trajectory_topic=SUN_TRAJECTORY_TOPIC,
+                                  **{'supervisor.joint_states_timeout_s':
+                                     LOCKSTEP_STALE_S if lockstep else 0.5})))
+    sup = 1 if supervisor else 0
     nodes.append(NodePlan('controller', 'solartrack_control', 'controller',
                           'solartrack_control.nodes.controller', dict(
                               sim_time, algorithm=scenario.controller,
@@ -215,7 +224,7 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                                dt_s=scenario.dt_s,
                                warmup_s=scenario.warmup_s if lockstep else 0.0,
                                duration_s=duration,
-                               **{'min_subscribers.joint_states': 1 + rec,
+                               **{'min_subscribers.joint_states': 1 + rec + sup,
                                   'min_subscribers.ground_truth': 1 + rec,
                                   'min_subscribers.energy': 1 + rec})))
     if plant != 'sim':
@@ -224,7 +233,7 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
         nodes[-1] = NodePlan('stm32_bridge', 'solartrack_sim', 'stm32_bridge',
                              'solartrack_sim.nodes.stm32_bridge', dict(
                                  mode=mode, port=str(port), duration_s=duration,
-                                 **{'min_subscribers.joint_states': 1 + rec,
+                                 **{'min_subscribers.joint_states': 1 + rec + sup,
                                     'min_subscribers.ground_truth':
                                         1 + rec if plant == 'board' else 0,
                                     'min_subscribers.energy': 1 + rec}))

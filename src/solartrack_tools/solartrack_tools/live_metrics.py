@@ -38,6 +38,8 @@ from solartrack_ephemeris import trajectory
 from solartrack_tools import metrics as mt
 
 JOINS = ('stamp', 'latest')
+#: Earlier trajectories kept for samples still queued when a new one arrives.
+MAX_TRAJECTORIES = 8
 
 
 class LiveMetrics:
@@ -78,6 +80,8 @@ class LiveMetrics:
         self.join = join
         self.max_pending = int(max_pending)
         self.follower = trajectory.ReferenceFollower()
+        self._older = []           # earlier followers, newest first (a supervisor's)
+        self._t0_ns = None
         self.acc = np.zeros(mt.N_ACC)
         self.truth = {}
         self.energy = {}
@@ -95,11 +99,44 @@ class LiveMetrics:
         self._q_ref = np.zeros(2)
         self._terms = np.zeros(6)
 
+    def set_knots(self, knots):
+        """
+        Take a new reference trajectory, keeping the earlier ones for samples still queued.
+
+        A supervisor replaces the trajectory at every mode change (docs/operations.md); a
+        sample is measured against the newest trajectory that covers its stamp, so samples
+        that were queued here when a new one came keep the reference that was in force.
+        """
+        if self.follower.table is not None:
+            self._older = ([self.follower] + self._older)[:MAX_TRAJECTORIES]
+            self.follower = trajectory.ReferenceFollower()
+        self.follower.set_knots(knots)
+
+    def _evaluate(self, t_ns):
+        """Return (status, follower) of the newest trajectory that covers t_ns."""
+        status = self.follower.evaluate(t_ns)
+        if status == trajectory.REF_OK or not self._older:
+            return status, self.follower
+        for follower in self._older:
+            older = follower.evaluate(t_ns)
+            if older == trajectory.REF_OK:
+                return older, follower
+        return status, self.follower
+
     @property
     def t0_ns(self):
-        """Return the window's start (the trajectory's stamp), or None. [ns]."""
+        """
+        Return the window's start (the first trajectory's stamp), or None. [ns].
+
+        The first trajectory is the sun reference's; a supervisor's later ones (bridges that
+        start where a mode changes, docs/operations.md) do not move the window's start.
+        """
         table = self.follower.table
-        return None if table is None else table.t0_ns
+        if table is None:
+            return None
+        if self._t0_ns is None:
+            self._t0_ns = table.t0_ns
+        return self._t0_ns
 
     def add_truth(self, t_ns, x):
         """Add a true state (or measured angles with NaN rates). Return integrated stamps."""
@@ -185,13 +222,13 @@ class LiveMetrics:
         if t_s < 0.0:
             self.before_start += 1
             return False
-        status = self.follower.evaluate(t_ns)
+        status, follower = self._evaluate(t_ns)
         if status < 0:
             self.no_reference += 1
             return False
         q_ref = self._q_ref
-        q_ref[0] = self.follower.out[0]
-        q_ref[1] = self.follower.out[1]
+        q_ref[0] = follower.out[0]
+        q_ref[1] = follower.out[1]
         self._x[:] = x
         self._terms[:] = terms
         mt.accumulate_kernel(self.acc, self.dt_s, t_s, self.settle_s, self._x, q_ref,

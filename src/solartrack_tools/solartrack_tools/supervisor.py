@@ -132,7 +132,7 @@ class SupervisorConfig:
     accel_limit_rad_s2: tuple = (0.1, 0.1)
     min_bridge_s: float = 2.0
     knot_step_s: float = 0.1
-    lead_s: float = 0.2
+    lead_s: float = 0.5
     joint_states_timeout_s: float = 0.5
     fault_grace_s: float = 1.0
     limit_lookahead_s: float = 30.0
@@ -328,11 +328,11 @@ def _wind(config, state, inputs, dt_s):
     lost = config.wind_timeout_s > 0.0 and not inputs.wind_age_s <= config.wind_timeout_s
     if not stowed:
         if gust >= config.wind_stow_gust_m_s:
-            stowed, cause = True, (f'wind: 3 s gust {gust:.2f} m/s >= '
-                                   f'{config.wind_stow_gust_m_s:g} m/s')
+            stowed, cause = True, (f'wind: {config.wind_gust_window_s:g} s gust {gust:.2f} m/s'
+                                   f' >= {config.wind_stow_gust_m_s:g} m/s')
         elif mean >= config.wind_stow_mean_m_s:
-            stowed, cause = True, (f'wind: mean {mean:.2f} m/s >= '
-                                   f'{config.wind_stow_mean_m_s:g} m/s')
+            stowed, cause = True, (f'wind: {config.wind_mean_window_s:g} s mean {mean:.2f} m/s'
+                                   f' >= {config.wind_stow_mean_m_s:g} m/s')
         elif lost:
             stowed, cause = True, (f'wind: no wind sample for more than '
                                    f'{config.wind_timeout_s:g} s')
@@ -349,7 +349,8 @@ def _wind(config, state, inputs, dt_s):
             'calm_s': calm, 'gust_m_s': gust, 'mean_m_s': mean}
 
 
-def _stow_causes(config, state, sun_state):
+def stow_causes(config, state, sun_state):
+    """Return the stow conditions present: 'wind', 'sun' (none), 'night', 'operator'."""
     causes = []
     if state.wind_stowed:
         causes.append('wind')
@@ -442,7 +443,7 @@ def _transition(config, state, inputs, mode, cause, segments=None):
 def _resolve(config, state, inputs, cause_hint=''):
     """Bring the mode in line with the conditions; return (state, transitions)."""
     sun_state = None if inputs.sun is None else inputs.sun.state(inputs.t_s)
-    causes = _stow_causes(config, state, sun_state)
+    causes = stow_causes(config, state, sun_state)
     if state.requested == MANUAL and ('wind' in causes or 'night' in causes
                                       or 'sun' in causes):
         state = dataclasses.replace(state, requested=TRACK)
@@ -506,18 +507,46 @@ def step(config, state, inputs, dt_s):
     if abs(dt_s - config.tick_s) > 1e-9 * max(1.0, config.tick_s):
         raise SupervisorError(f'dt_s must be the configured tick_s={config.tick_s!r}, '
                               f'got {dt_s!r}')
-    state = dataclasses.replace(state, t_s=float(inputs.t_s), **_wind(config, state, inputs,
-                                                                        dt_s))
-    if not state.fault_cause:
-        age = inputs.joint_states_age_s
-        if age > config.joint_states_timeout_s:
-            state = dataclasses.replace(
-                state, fault_cause=f'stale /joint_states: none for {age:.3f} s '
-                f'(timeout {config.joint_states_timeout_s:g} s)')
-        elif inputs.controller_fault and inputs.t_s >= state.grace_until_s:
-            state = dataclasses.replace(state, fault_cause='controller fault flag set')
-    state, changes = _resolve(config, state, inputs)
+    wind = _wind(config, state, inputs, dt_s)
+    state = dataclasses.replace(state, t_s=float(inputs.t_s), **wind)
+    state, changes = _resolve(config, _faults(config, state, inputs), inputs)
     return _finish(config, state, inputs, changes)
+
+
+def watch(config, state, inputs):
+    """
+    Check the faults between ticks, without advancing the wind filters.
+
+    The node calls this as soon as a fault can be seen (a faulty controller state, a
+    ``/joint_states`` gap on the steady clock), so FAULT does not wait for the next tick.
+
+    Returns
+    -------
+    tuple
+        ``(state, Output)``.
+
+    """
+    state = dataclasses.replace(state, t_s=float(inputs.t_s))
+    state = _faults(config, state, inputs)
+    if state.fault_cause and state.mode != FAULT:
+        state, changes = _resolve(config, state, inputs)
+    else:
+        changes = ()
+    return _finish(config, state, inputs, changes)
+
+
+def _faults(config, state, inputs):
+    """Latch a fault seen in the inputs (stale /joint_states, the controller's flag)."""
+    if state.fault_cause:
+        return state
+    age = inputs.joint_states_age_s
+    if age > config.joint_states_timeout_s:
+        return dataclasses.replace(state, fault_cause=(
+            f'stale /joint_states: none for {age:.3f} s (timeout '
+            f'{config.joint_states_timeout_s:g} s)'))
+    if inputs.controller_fault and inputs.t_s >= state.grace_until_s:
+        return dataclasses.replace(state, fault_cause='controller fault flag set')
+    return state
 
 
 def _finish(config, state, inputs, changes):
@@ -527,12 +556,12 @@ def _finish(config, state, inputs, changes):
     sun_state = None if inputs.sun is None else inputs.sun.state(inputs.t_s)
     return state, Output(state.mode, reference, tuple(changes), bool(changes),
                          state.gust_m_s, state.mean_m_s,
-                         _stow_causes(config, state, sun_state))
+                         stow_causes(config, state, sun_state))
 
 
 def _automatic_stow(config, state, inputs):
     sun_state = None if inputs.sun is None else inputs.sun.state(inputs.t_s)
-    return tuple(c for c in _stow_causes(config, state, sun_state) if c != 'operator')
+    return tuple(c for c in stow_causes(config, state, sun_state) if c != 'operator')
 
 
 def request(config, state, what, inputs):

@@ -63,6 +63,9 @@ PARAMS = [
           'the start of the node.', read_only=True, choices=('table', 'now')),
     Param('start_delay_s', 0.0, 'time_base now: the window starts this long after the node. '
           '[s]', read_only=True, low=0.0, high=3600.0),
+    Param('trajectory_topic', topics.REFERENCE_TRAJECTORY, 'Topic of the trajectory: the '
+          "controller's, or the supervisor's input when one sits between them "
+          '(docs/operations.md).', read_only=True),
     Param('publish_rate_hz', 10.0, 'Rate of /solartrack/sun_reference. [Hz]', read_only=True,
           low=0.01, high=1000.0),
 ]
@@ -80,7 +83,7 @@ class SunReferenceNode(Node):
         else:
             self.t0_ns = self.get_clock().now().nanoseconds + int(v['start_delay_s'] * 1e9)
         self.knots = trajectory.table_knots(self.table, self.t0_ns)
-        self.pub_traj = self.create_publisher(JointTrajectory, topics.REFERENCE_TRAJECTORY,
+        self.pub_traj = self.create_publisher(JointTrajectory, v['trajectory_topic'],
                                               qos.LATCHED)
         self.pub_sun = self.create_publisher(SunReference, topics.SUN_REFERENCE, qos.STATUS)
         self.pub_traj.publish(self.trajectory_message())

@@ -102,7 +102,7 @@ class MetricsNode(Node):
                 [[p.positions[i] for i in index] for p in msg.points],
                 [[p.velocities[i] for i in index] for p in msg.points],
                 [[p.accelerations[i] for i in index] for p in msg.points])
-            self.live.follower.set_knots(knots)
+            self.live.set_knots(knots)
             settle_memory()
         except (ValueError, IndexError) as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',

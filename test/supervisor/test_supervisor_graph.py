@@ -1,0 +1,213 @@
+"""
+The supervisor in the live graph: a scripted day in lockstep, a shortened one in realtime.
+
+``solartrack up --supervisor`` runs the sun reference, the supervisor, the controller, the
+plant, the metrics node and the recorder as processes on the test's private domain; the
+test process plays wind, operator and faults (scenario.py) and then reads the recorded bag:
+the supervisor's transitions (decoded by rclpy, not by our reader) against the times
+computed here from the gust series, the controller's reference at every tick (continuity of
+q*, q*', q*'' through its first three differences, the soft limits), the safe command in
+FAULT, and the tracking error after each return to TRACK.
+"""
+
+import math
+import os
+import types
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message
+import scenario as sc
+from solartrack_bag import reader
+from solartrack_msgs.msg import SupervisorMode
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+RATE = 0.2                 # the scenario's bridge rate and acceleration limits
+DT = 1e-3
+#: Tracking band after a return to TRACK (the aadrc's settled error on the disturbed plant
+#: from a cold start at 12:00 is about 1.2 deg in azimuth and decays slowly: its slow pole,
+#: docs/control.md 4.1). [deg]
+BAND_DEG = 1.5
+SETTLE_AFTER_S = 1.0
+
+
+def modes_of(bag):
+    """Return the recorded SupervisorMode messages: mcap's reader, rclpy's decoding."""
+    from mcap.reader import make_reader
+
+    out = []
+    for name in sorted(os.listdir(bag)):
+        if name.endswith('.mcap'):
+            with open(os.path.join(bag, name), 'rb') as f:
+                for _, _, message in make_reader(f).iter_messages(
+                        topics=['/solartrack/supervisor/mode']):
+                    msg = deserialize_message(message.data, SupervisorMode)
+                    out.append(types.SimpleNamespace(
+                        header=msg.header, mode_name=msg.mode_name, cause=msg.cause,
+                        fault_cause=msg.fault_cause, bridge_end_s=msg.bridge_end_s,
+                        publish_ns=message.publish_time))
+    return out
+
+
+def states_of(bag):
+    data = reader.read_bag(bag, topics=['/solartrack/controller_state'])
+    s = data['/solartrack/controller_state']
+    f = s.fields
+    return {'t_ns': np.asarray(s.stamp_ns), 'publish_ns': np.asarray(s.publish_t_ns),
+            'q_ref': np.asarray(f['q_ref_rad']),
+            'e': np.asarray(f['tracking_error_rad']), 'effort': np.asarray(f['effort_nm']),
+            'fault': np.asarray(f['fault']).astype(bool)}
+
+
+def stamp_s(msg, t0_ns):
+    return (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec - t0_ns) / 1e9
+
+
+def check_reference(states, t0_ns):
+    """q* continuous with rate, acceleration and jerk bounded, wherever it exists."""
+    q = states['q_ref']
+    t = (states['t_ns'] - t0_ns) / 1e9
+    ok = np.all(np.isfinite(q), axis=1)
+    runs = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
+    worst = np.zeros(3)
+    for a, b in zip(runs[::2], runs[1::2]):
+        seg = q[a:b]
+        if len(seg) < 4:
+            continue
+        assert np.allclose(np.diff(t[a:b]), DT, atol=1e-9), 'ticks missing in a run'
+        d1 = np.abs(np.diff(seg, axis=0)).max()
+        d2 = np.abs(np.diff(seg, 2, axis=0)).max()
+        d3 = np.abs(np.diff(seg, 3, axis=0)).max()
+        worst = np.maximum(worst, [d1 / DT, d2 / DT ** 2, d3 / DT ** 3])
+        # Soft limits; a run that starts outside them (out of FAULT: the mount fell under
+        # the safe command, zero torque) may not go further out than its start.
+        low = np.minimum([0.0, -0.1], seg[0])
+        high = np.maximum([2 * math.pi, math.pi / 2 + 0.05], seg[0])
+        assert np.all(seg >= low - 1e-9) and np.all(seg <= high + 1e-9), (t[a], seg[0])
+    # A step of 1e-3 rad/s in q*' gives d2 / dt^2 = 1 rad/s^2, one of 0.01 rad/s^2 in q*''
+    # gives d3 / dt^3 = 10 rad/s^3: far above the bounds below.
+    assert worst[0] <= RATE * 1.01, worst
+    assert worst[1] <= RATE * 1.05, worst
+    assert worst[2] <= 3.0, worst
+    return worst
+
+
+def check_safe_in_fault(states, modes, t0_ns):
+    """
+    From the first tick after FAULT was published until the reset: the safe command.
+
+    Ticks are ordered by the wall time the controller published them: in lockstep the
+    supervisor sees a stalled plant only on the wall clock, while sim time stands still.
+    Returns the number of ticks between the FAULT message and the first safe command.
+    """
+    t = (states['t_ns'] - t0_ns) / 1e9
+    late = []
+    for i, m in enumerate(modes):
+        if m.mode_name != 'FAULT':
+            continue
+        end = stamp_s(modes[i + 1], t0_ns) if i + 1 < len(modes) else t[-1]
+        after = np.flatnonzero((states['publish_ns'] > m.publish_ns) & (t <= end))
+        assert after.size, m.cause
+        safe = (states['effort'][after] == 0.0).all(axis=1) & states['fault'][after]
+        first = int(np.argmax(safe))
+        assert safe[first] and np.all(safe[first:]), m.cause
+        late.append(first)
+    return late
+
+
+def check_recovery(states, modes, t0_ns, until_s):
+    """After each return to TRACK the error is inside the band once the bridge ended."""
+    t = (states['t_ns'] - t0_ns) / 1e9
+    worst = []
+    for i, m in enumerate(modes):
+        if m.mode_name != 'TRACK' or m.cause == 'start':
+            continue
+        end = m.bridge_end_s - t0_ns / 1e9
+        stop = stamp_s(modes[i + 1], t0_ns) if i + 1 < len(modes) else until_s
+        # Until the next transition, or a fault of the controller's (it flags it before
+        # the supervisor's FAULT).
+        window = (t >= end + SETTLE_AFTER_S) & (t < stop)
+        faulty = np.flatnonzero(window & states['fault'])
+        if faulty.size:
+            window &= t < t[faulty[0]]
+        if not window.any():
+            continue
+        e = np.degrees(np.abs(states['e'][window])).max()
+        worst.append((round(end, 3), round(float(e), 3)))
+        assert e < BAND_DEG, (m.cause, e)
+    return worst
+
+
+def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
+    phases = [(3.0, 1.0), (17.0, 2.0), (2.0, 30.0)]
+    duration_s = 26.0
+    speeds = sc.gust_series(phases)
+    bag = str(tmp_path / 'bag')
+    process = sc.start_graph(ros_env, bag, 'lockstep', duration_s)
+    operator = sc.Operator(rclpy_context, True)
+    events = [
+        (3.0, 'manual_while_stowed', sc.after_mode('STOW', 1, lambda op: op.call(
+            'set_mode', sc.set_mode('MANUAL')))),
+        (12.0, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
+            'goto', sc.goto(3.0, 1.1)))),
+        (14.5, 'jog', lambda op: op.call('goto', sc.jog((0.03, 0.02), 1.0))),
+        (17.0, 'track', lambda op: op.call('set_mode', sc.set_mode('TRACK'))),
+        (22.0, 'controller_fault', sc.controller_fault_and_reset),
+        (24.0, 'stall', sc.stall_and_reset(process, 'solartrack_sim.nodes.plant', 2.6)),
+    ]
+    try:
+        done = sc.play(operator, process, events, speeds, duration_s)
+        t0_ns = operator.t0_ns
+    finally:
+        operator.close()
+    out, _ = process.communicate(timeout=120)
+    assert process.returncode == 0, out
+    replies = {n: r for n, _, r in done}
+    assert not replies['manual_while_stowed'].accepted
+    assert 'wind' in replies['manual_while_stowed'].message
+    for name in ('goto', 'jog', 'track'):
+        assert replies[name].accepted, (name, replies[name])
+    assert replies['controller_fault'][2].success, replies['controller_fault']
+    assert replies['stall'].success, replies['stall']
+    # The plant's end is a stale /joint_states too: that FAULT comes after the window.
+    modes = [m for m in modes_of(bag) if stamp_s(m, t0_ns) < duration_s - 0.5]
+    names = [m.mode_name for m in modes]
+    assert names == ['TRACK', 'STOW', 'TRACK', 'MANUAL', 'MANUAL', 'TRACK', 'FAULT', 'TRACK',
+                     'FAULT', 'TRACK'], [(m.mode_name, m.cause) for m in modes]
+    expected = sc.expected_wind_events(speeds, sc.SUPERVISOR['supervisor.tick_s'])
+    assert [e[0] for e in expected[:2]] == ['STOW', 'TRACK']
+    got = [round(stamp_s(m, t0_ns), 3) for m in modes[1:3]]
+    for t_got, (name, t_expected) in zip(got, expected[:2]):
+        assert abs(t_got - t_expected) <= 0.1, (name, t_expected, t_got)
+    assert 'gust' in modes[1].cause and modes[2].cause.startswith('wind released')
+    assert 'controller fault' in modes[6].fault_cause
+    assert 'stale /joint_states' in modes[8].fault_cause
+    states = states_of(bag)
+    worst = check_reference(states, t0_ns)
+    late = check_safe_in_fault(states, modes, t0_ns)
+    assert len(late) == 2 and max(late) <= 1, late
+    # The controller's first faulty state to the FAULT transition: the supervisor takes
+    # the states as they come, behind a lockstep graph that does not wait for it (measured
+    # 0-0.21 s of sim time); the controller's own fault gave the safe command from that
+    # state on, and FAULT keeps it.
+    t = (states['t_ns'] - t0_ns) / 1e9
+    first = np.flatnonzero(states['fault'] & (t > 21.5))[0]
+    lag = stamp_s(modes[6], t0_ns) - t[first]
+    assert -0.02 <= lag <= 0.5, lag
+    until = np.flatnonzero(t >= stamp_s(modes[7], t0_ns))[0]
+    assert np.all(states['effort'][first:until] == 0.0)
+    # The wind release and the operator's TRACK: the error back in the band. After a
+    # reset the bridge from where the mount fell (zero torque in FAULT) lasts longer than
+    # this run; there the bridge's end on the sun is checked.
+    recovery = check_recovery(states, modes, t0_ns, duration_s)
+    assert len(recovery) == 2, recovery
+    for m in (modes[7], modes[9]):
+        assert m.bridge_end_s > t0_ns / 1e9
+    log = open(bag + '.run/logs/supervisor.log').read()
+    for m in modes[1:]:
+        assert m.cause in log
+    print(f'ticks from FAULT to the safe command {late}; '
+          f'wind expected {[(n, round(x, 3)) for n, x in expected[:2]]}, got {got}; '
+          f'fault lag {lag:.3f} s; reference max |d1|, |d2|, |d3| / dt^k {worst.round(4)}; '
+          f'recovery (bridge end s, max error deg) {recovery}')
