@@ -39,6 +39,8 @@
   <exec_depend>solartrack_msgs</exec_depend>
   <exec_depend>solartrack_node</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -26,7 +26,7 @@ EXECUTABLES = {
     'solartrack_control': {'controller'},
     'solartrack_ephemeris': {'sun_reference'},
     'solartrack_sim': {'plant', 'stm32_bridge'},
-    'solartrack_tools': {'metrics', 'solartrack'},
+    'solartrack_tools': {'metrics', 'solartrack', 'supervisor'},
 }
 # ROS packages a real Jazzy install has that the PyPI wheels do not (the launch files' needs).
 UPSTREAM_ROS_PACKAGES = {'launch', 'launch_ros'}

@@ -5,12 +5,15 @@ ros2 launch solartrack_bringup sim.launch.py controller:=aadrc case:=disturbed m
 ros2 launch solartrack_bringup sim.launch.py record:=true bag:=/tmp/run1 duration_s:=60.0
 ros2 launch solartrack_bringup sim.launch.py plant:=stm32 port:=/dev/ttyACM0
 ros2 launch solartrack_bringup sim.launch.py plant:=board port:=/tmp/board mode:=lockstep
+ros2 launch solartrack_bringup sim.launch.py supervisor:=true     # modes, stow, operator
 
 The same graph as ``solartrack up`` (solartrack_tools.graph): in lockstep the plant publishes
 /clock and every other node uses sim time; in realtime the window is replayed from the start
 of the sun reference node (plus start_delay_s) on the wall clock. ``plant:=stm32`` puts the
 bridge to the board on ``port`` in the plant's place (docs/hardware.md); ``plant:=board`` also
-starts the virtual board on that path (a pty). The parameters file
+starts the virtual board on that path (a pty). ``supervisor:=true`` puts the supervisor
+between the sun reference (then publishing on /solartrack/sun_trajectory) and the controller
+(docs/operations.md). The parameters file
 (default: this package's config/graph.yaml) holds the scenario; the arguments override it.
 """
 
@@ -41,6 +44,12 @@ def generate_launch_description():
     plant = LaunchConfiguration('plant')
     simulated = PythonExpression(["'", plant, "' == 'sim'"])
     virtual = PythonExpression(["'", plant, "' == 'board'"])
+    supervised = LaunchConfiguration('supervisor')
+    sun_topic = PythonExpression(["'/solartrack/sun_trajectory' if '", supervised,
+                                  "' == 'true' else '/solartrack/reference_trajectory'"])
+    # The supervisor reads /joint_states too: one more consumer the plant waits for.
+    js_consumers = PythonExpression(["(2 if '", record, "' == 'true' else 1) + (1 if '",
+                                     supervised, "' == 'true' else 0)"])
     return LaunchDescription([
         DeclareLaunchArgument('params_file', default_value=default_params,
                               description='ROS 2 parameters file of the graph'),
@@ -63,6 +72,9 @@ def generate_launch_description():
                               'board on port; board: the bridge and a virtual board on port'),
         DeclareLaunchArgument('port', default_value='/dev/ttyACM0',
                               description="the board's serial port (plant:=stm32|board)"),
+        DeclareLaunchArgument('supervisor', default_value='false', choices=['true', 'false'],
+                              description='the supervisor between the sun reference and '
+                              'the controller (docs/operations.md)'),
         ExecuteProcess(cmd=[sys.executable, '-m', 'solartrack_sim.virtual_board',
                             '--port-link', LaunchConfiguration('port'), '--clock', mode,
                             '--case', LaunchConfiguration('case')],
@@ -81,7 +93,14 @@ def generate_launch_description():
                  'time_base': PythonExpression(["'table' if '", mode,
                                                 "' == 'lockstep' else 'now'"]),
                  'start_delay_s': ParameterValue(LaunchConfiguration('start_delay_s'),
-                                                 value_type=float)}]),
+                                                 value_type=float),
+                 'trajectory_topic': sun_topic}]),
+        Node(package='solartrack_tools', executable='supervisor', name='supervisor',
+             condition=IfCondition(supervised), parameters=[params_file, {
+                 'use_sim_time': lockstep,
+                 'sun_trajectory_topic': '/solartrack/sun_trajectory',
+                 'supervisor.joint_states_timeout_s': ParameterValue(PythonExpression([
+                     "2.0 if '", mode, "' == 'lockstep' else 0.5"]), value_type=float)}]),
         Node(package='solartrack_control', executable='controller', name='controller',
              parameters=[params_file, {
                  'use_sim_time': lockstep, 'algorithm': LaunchConfiguration('controller'),
@@ -91,13 +110,13 @@ def generate_launch_description():
         Node(package='solartrack_sim', executable='plant', name='plant', on_exit=Shutdown(),
              condition=IfCondition(simulated), parameters=[params_file, {
                  'mode': mode, 'case': LaunchConfiguration('case'), 'duration_s': duration,
-                 'min_subscribers.joint_states': consumers,
+                 'min_subscribers.joint_states': js_consumers,
                  'min_subscribers.ground_truth': consumers,
                  'min_subscribers.energy': consumers}]),
         # The board in the plant's place: the same topics, the same controller.
         Node(package='solartrack_sim', executable='stm32_bridge', name='stm32_bridge',
              on_exit=Shutdown(), condition=UnlessCondition(simulated), parameters=[{
                  'mode': mode, 'port': LaunchConfiguration('port'), 'duration_s': duration,
-                 'min_subscribers.joint_states': consumers,
+                 'min_subscribers.joint_states': js_consumers,
                  'min_subscribers.energy': consumers}]),
     ])

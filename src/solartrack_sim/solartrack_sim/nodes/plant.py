@@ -29,12 +29,12 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics
 from solartrack_ephemeris import trajectory
-from solartrack_msgs.msg import Energy
+from solartrack_msgs.msg import Energy, WindSpeed
 from solartrack_node import diagnostics, qos
 from solartrack_node.params import declare, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
-from solartrack_sim import cases
+from solartrack_sim import cases, wind
 from solartrack_sim.errors import SimError
 from solartrack_sim.loop import PlantLoop, validate_command
 from solartrack_sim.nodes.messages import (
@@ -69,6 +69,9 @@ PARAMS = [
           high=10.0),
     Param('clock_period_steps', 1, 'Lockstep: publish /clock every this many steps.',
           read_only=True, low=1, high=1000),
+    Param('wind_period_steps', 100, "Cases with wind: publish the wind model's speed on "
+          "/solartrack/wind_speed every this many steps (the supervisor's anemometer).",
+          read_only=True, low=1, high=100000),
     Param('min_subscribers.joint_states', 1, 'Subscribers of /joint_states to wait for before '
           'the first step (and a command publisher).', read_only=True, low=0, high=32),
     Param('min_subscribers.ground_truth', 0, 'The same for the ground truth.',
@@ -103,6 +106,8 @@ class PlantNode(Node):
         self.pub_energy = self.create_publisher(Energy, topics.ENERGY, qos.LOOP)
         self.pub_clock = (self.create_publisher(ClockMsg, topics.CLOCK, qos.LOOP)
                           if self.lockstep else None)
+        self.pub_wind = (self.create_publisher(WindSpeed, topics.WIND_SPEED, qos.STATUS)
+                         if self.setup.use_wind else None)
         self.sub_cmd = self.create_subscription(
             Float64MultiArray, topics.EFFORT_COMMANDS, self.on_command,
             qos.LOOP if self.lockstep else qos.LATEST, raw=True)
@@ -237,6 +242,8 @@ class PlantNode(Node):
         t_ns = self.stamp(k)
         if plant.apply(u1, u2):
             self.problems.report('actuator_fault', f'actuator fault at tick {k}')
+        if self.pub_wind is not None and k % self.values['wind_period_steps'] == 0:
+            self.publish_wind(t_ns, plant.wind_out[wind.OUT_SPEED])
         x = plant.x
         drive = plant.tau_drive
         truth = self.truth.encode(t_ns, x[0], x[1], drive[0], drive[1], x[2], x[3])
@@ -252,6 +259,14 @@ class PlantNode(Node):
         if self.n_window is not None and plant.k >= self.n_window:
             self.finished = True
         return truth, energy
+
+    def publish_wind(self, t_ns, speed_m_s):
+        """Publish the wind model's speed over tick k (an anemometer's sample)."""
+        msg = WindSpeed()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+        msg.speed_m_s = float(speed_m_s)
+        msg.direction_rad = float(self.setup.wind_config.direction_rad)
+        self.pub_wind.publish(msg)
 
     def command(self, data):
         """Decode and check a command; return (u1, u2) (the safe command on bad input)."""
