@@ -232,10 +232,11 @@ def jog(rates, duration_s):
     return request
 
 
-def controller_limits(max_rad):
+def controller_limits(min_rad):
+    """Set the controller's lowest accepted angles (a fault while the mount is below)."""
     request = SetParameters.Request()
-    request.parameters = [Parameter(name='position_max_rad', value=ParameterValue(
-        type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=list(max_rad)))]
+    request.parameters = [Parameter(name='position_min_rad', value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=list(min_rad)))]
     return request
 
 
@@ -257,14 +258,20 @@ def after_mode(name, count, action):
 
 
 def controller_fault_and_reset(operator):
-    """Narrow the controller's accepted elevation under the mount; FAULT; restore; reset."""
+    """
+    Raise the controller's lowest accepted elevation above the mount; FAULT; restore; reset.
+
+    Under the safe command (zero torque) the mount falls away from the accepted range, so
+    the controller's fault persists (narrowing the highest angle instead, the falling mount
+    re-entered the range and the flag flickered).
+    """
     since = len(operator.modes)
-    narrowed = operator.call('param', controller_limits([8 * math.pi, 0.5]))
+    narrowed = operator.call('param', controller_limits([-8 * math.pi, 1.45]))
     operator.wait_mode('FAULT', since)
     # The fault lasts a while, as a dead sensor would: the supervisor's expired reference
     # reaches the controller before its own fault ends.
     operator.wait_sim(0.3)
-    restored = operator.call('param', controller_limits([8 * math.pi, math.pi / 2 + 0.2]))
+    restored = operator.call('param', controller_limits([-8 * math.pi, -math.pi / 2 - 0.2]))
     operator.spin(0.2)
     return narrowed, restored, operator.call('reset', Trigger.Request())
 

@@ -304,7 +304,7 @@ def test_stale_joint_states_fault_in_the_same_tick_and_reset_returns_to_track():
 
 
 def test_controller_fault_is_latched_and_ignored_in_the_grace_after_reset():
-    cfg = config()
+    cfg = config(controller_fault_s=0.0)
     sun = synthetic_sun()
     state = sv.initial_state(cfg, 0.0)
     state, out = sv.step(cfg, state, inputs(0.0, sun, fault=True), cfg.tick_s)
@@ -329,3 +329,18 @@ def test_operator_stop_and_night_stow():
     assert changes[0].t_s == pytest.approx(t_up, abs=cfg.tick_s + 1e-9)
     state, reply, out = sv.request(cfg, state, ('set_mode', 'FAULT'), inputs(t_up + 1, sun))
     assert reply.accepted and out.mode == sv.FAULT and out.reference is None
+
+
+def test_a_controller_fault_must_last_controller_fault_s():
+    cfg = config(controller_fault_s=0.25)
+    sun = synthetic_sun()
+    state = sv.initial_state(cfg, 0.0)
+    # Flag set at 0.0 and 0.1, clear at 0.2: no FAULT; set again from 0.3: FAULT at 0.6
+    # (0.25 s after 0.3, on the 0.1 s ticks), not earlier.
+    flags = [True, True, False, True, True, True, True, True]
+    modes = []
+    for k, flag in enumerate(flags):
+        state, out = sv.step(cfg, state, inputs(k * 0.1, sun, fault=flag), cfg.tick_s)
+        modes.append(out.mode)
+    assert modes == [sv.TRACK] * 6 + [sv.FAULT] * 2
+    assert 'for 0.300 s' in state.fault_cause

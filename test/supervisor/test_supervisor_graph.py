@@ -187,14 +187,14 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
     worst = check_reference(states, t0_ns)
     late = check_safe_in_fault(states, modes, t0_ns)
     assert len(late) == 2 and max(late) <= 1, late
-    # The controller's first faulty state to the FAULT transition: the supervisor takes
-    # the states as they come, behind a lockstep graph that does not wait for it (measured
-    # 0-0.21 s of sim time); the controller's own fault gave the safe command from that
-    # state on, and FAULT keeps it.
+    # The controller's first faulty state to the FAULT transition: controller_fault_s
+    # (0.5 s), plus the supervisor taking the states as they come, behind a lockstep graph
+    # that does not wait for it (measured 0-0.21 s of sim time); the controller's own fault
+    # gave the safe command from that state on, and FAULT keeps it.
     t = (states['t_ns'] - t0_ns) / 1e9
     first = np.flatnonzero(states['fault'] & (t > 21.5))[0]
     lag = stamp_s(modes[6], t0_ns) - t[first]
-    assert -0.02 <= lag <= 0.5, lag
+    assert 0.48 <= lag <= 0.5 + 0.3, lag
     until = np.flatnonzero(t >= stamp_s(modes[7], t0_ns))[0]
     assert np.all(states['effort'][first:until] == 0.0)
     # The wind release and the operator's TRACK: the error back in the band. After a
@@ -211,3 +211,49 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
           f'wind expected {[(n, round(x, 3)) for n, x in expected[:2]]}, got {got}; '
           f'fault lag {lag:.3f} s; reference max |d1|, |d2|, |d3| / dt^k {worst.round(4)}; '
           f'recovery (bridge end s, max error deg) {recovery}')
+
+
+@pytest.mark.solo
+def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
+    """The same scenario on the wall clock, shortened: no transition missed."""
+    phases = [(3.0, 1.0), (17.0, 2.0), (2.0, 30.0)]
+    duration_s = 14.0
+    speeds = sc.gust_series(phases)
+    bag = str(tmp_path / 'bag')
+    process = sc.start_graph(ros_env, bag, 'realtime', duration_s)
+    operator = sc.Operator(rclpy_context, False)
+    events = [
+        (3.0, 'manual_while_stowed', sc.after_mode('STOW', 1, lambda op: op.call(
+            'set_mode', sc.set_mode('MANUAL')))),
+        (7.0, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
+            'goto', sc.goto(3.0, 1.1)))),
+        (10.0, 'track', lambda op: op.call('set_mode', sc.set_mode('TRACK'))),
+        (12.5, 'stop', lambda op: op.call('set_mode', sc.set_mode('FAULT'))),
+        (13.0, 'reset', lambda op: op.call('reset', sc.Trigger.Request())),
+    ]
+    try:
+        done = sc.play(operator, process, events, speeds, duration_s)
+        t0_ns = operator.t0_ns
+    finally:
+        operator.close()
+    out, _ = process.communicate(timeout=120)
+    assert process.returncode == 0, out
+    replies = {n: r for n, _, r in done}
+    assert not replies['manual_while_stowed'].accepted
+    for name in ('goto', 'track', 'stop'):
+        assert replies[name].accepted, (name, replies[name])
+    assert replies['reset'].success, replies['reset']
+    modes = [m for m in modes_of(bag) if stamp_s(m, t0_ns) < duration_s - 0.3]
+    names = [m.mode_name for m in modes]
+    assert names == ['TRACK', 'STOW', 'TRACK', 'MANUAL', 'TRACK', 'FAULT', 'TRACK'], [
+        (m.mode_name, m.cause) for m in modes]
+    expected = sc.expected_wind_events(speeds, sc.SUPERVISOR['supervisor.tick_s'])
+    got = [round(stamp_s(m, t0_ns), 3) for m in modes[1:3]]
+    # On the wall clock the supervisor's ticks fall where its timer fires: within a tick
+    # or two of the lockstep times.
+    for t_got, (name, t_expected) in zip(got, expected[:2]):
+        assert abs(t_got - t_expected) <= 0.1, (name, t_expected, t_got)
+    states = states_of(bag)
+    late = check_safe_in_fault(states, modes, t0_ns)
+    print(f'realtime: wind expected {[(n, round(x, 3)) for n, x in expected[:2]]}, got {got};'
+          f' ticks from FAULT to the safe command {late}')

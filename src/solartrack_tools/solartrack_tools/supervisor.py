@@ -109,6 +109,10 @@ class SupervisorConfig:
     fault_grace_s : float
         After a reset, controller faults are ignored this long (the new reference on its
         way). [s]
+    controller_fault_s : float
+        The controller's fault flag latches FAULT once it has been seen set this long
+        without a clear sample between (0: at once). A realtime controller flags a single
+        late measurement (a stall of the machine); that is not a fault of the mount. [s]
     limit_lookahead_s : float
         TRACK holds when the sun reference will leave the soft limits within this time. [s]
 
@@ -135,6 +139,7 @@ class SupervisorConfig:
     lead_s: float = 0.5
     joint_states_timeout_s: float = 0.5
     fault_grace_s: float = 1.0
+    controller_fault_s: float = 0.5
     limit_lookahead_s: float = 30.0
 
     def __post_init__(self):
@@ -181,6 +186,8 @@ class SupervisorConfig:
                                               self.joint_states_timeout_s, 0.0, 60.0,
                                               low_open=True))
         put('fault_grace_s', _number('fault_grace_s', self.fault_grace_s, 0.0, 60.0))
+        put('controller_fault_s', _number('controller_fault_s', self.controller_fault_s, 0.0,
+                                          60.0))
         put('limit_lookahead_s', _number('limit_lookahead_s', self.limit_lookahead_s, 0.0,
                                          3600.0))
 
@@ -278,6 +285,7 @@ class State:
     night: bool = False
     fault_cause: str = ''
     grace_until_s: float = -math.inf
+    controller_fault_since_s: float = math.nan
     transitions: int = 0
     last_cause: str = 'start'
     gust_m_s: float = math.nan
@@ -544,9 +552,16 @@ def _faults(config, state, inputs):
         return dataclasses.replace(state, fault_cause=(
             f'stale /joint_states: none for {age:.3f} s (timeout '
             f'{config.joint_states_timeout_s:g} s)'))
-    if inputs.controller_fault and inputs.t_s >= state.grace_until_s:
-        return dataclasses.replace(state, fault_cause='controller fault flag set')
-    return state
+    if not (inputs.controller_fault and inputs.t_s >= state.grace_until_s):
+        if math.isnan(state.controller_fault_since_s):
+            return state
+        return dataclasses.replace(state, controller_fault_since_s=math.nan)
+    since = state.controller_fault_since_s
+    since = inputs.t_s if math.isnan(since) else since
+    if inputs.t_s - since >= config.controller_fault_s - 1e-9:
+        return dataclasses.replace(state, controller_fault_since_s=math.nan, fault_cause=(
+            f'controller fault flag set for {inputs.t_s - since:.3f} s'))
+    return dataclasses.replace(state, controller_fault_since_s=since)
 
 
 def _finish(config, state, inputs, changes):
