@@ -293,6 +293,35 @@ def _kinds_suffix(got):
     return f' ({kinds[0]})' if len(kinds) == 1 and kinds[0] else ''
 
 
+#: Shading of the supervisor's modes on the time axes (TRACK is not shaded).
+MODE_COLORS = {'STOW': '#1f77b4', 'MANUAL': '#2ca02c', 'HOLD': '#9467bd', 'FAULT': '#d62728'}
+
+
+def shade_modes(axes, runs):
+    """
+    Shade the intervals of the supervisor's modes other than TRACK on time axes.
+
+    Returns
+    -------
+    list
+        Legend handles, one per mode drawn.
+
+    """
+    from matplotlib.patches import Patch
+
+    drawn = {}
+    for run in runs:
+        for start_h, end_h, name in S.mode_intervals(run):
+            color = MODE_COLORS.get(name, '#7f7f7f')
+            for ax in axes:
+                lo, hi = ax.get_xlim()
+                ax.axvspan(start_h, min(end_h, hi), color=color, alpha=0.12, lw=0,
+                           zorder=0)
+                ax.set_xlim(lo, hi)
+            drawn[name] = color
+    return [Patch(color=c, alpha=0.3, label=f'supervisor: {n}') for n, c in drawn.items()]
+
+
 def _two_axes_figure(runs, result, extractor, what, ylabels, scale, unit, text, colors,
                      out_dir, dpi):
     got = _collect(runs, extractor, result, what)
@@ -316,6 +345,11 @@ def _two_axes_figure(runs, result, extractor, what, ylabels, scale, unit, text, 
         if not got:
             ax.text(0.5, 0.5, 'no run has the data', transform=ax.transAxes, ha='center')
     axes[-1, 0].set_xlabel(time_label([run for run, _ in got] or runs))
+    shaded = shade_modes(axes[:, 0], [run for run, _ in got])
+    if shaded:
+        handles += shaded
+        result.notes.append("shaded: the supervisor's modes other than TRACK "
+                            '(/solartrack/supervisor/mode)')
     result.title = figure_title(result.paper, text + _kinds_suffix(got))
     fig.suptitle(result.title)
     _figure_legend(fig, handles)
@@ -470,6 +504,11 @@ def draw_energy(runs, case, file, paper, out_dir, colors, dpi=120):
     label = time_label([run for run, _ in got] or runs)
     for j in range(2):
         axes[-1, j].set_xlabel(label)
+    shaded = shade_modes(axes.ravel(), [run for run, _ in got])
+    if shaded:
+        _figure_legend(fig, shaded)
+        result.notes.append("shaded: the supervisor's modes other than TRACK "
+                            '(/solartrack/supervisor/mode)')
     fig.suptitle(result.title)
     result.drawn = [run.display for run, _ in got]
     _save(fig, out_dir / result.file, dpi)

@@ -23,10 +23,11 @@ TOPIC_ENERGY = topics.ENERGY
 TOPIC_METRICS = topics.METRICS
 TOPIC_METRICS_SETTLED = topics.METRICS_SETTLED
 TOPIC_TRUTH = topics.GROUND_TRUTH
+TOPIC_MODE = topics.SUPERVISOR_MODE
 
 #: Topics the report may read, in the order they are asked for.
 REPORT_TOPICS = (TOPIC_TRUTH, TOPIC_SUN, TOPIC_CONTROLLER, TOPIC_COMMANDS, TOPIC_ENERGY,
-                 TOPIC_METRICS, TOPIC_METRICS_SETTLED, TOPIC_JOINTS)
+                 TOPIC_METRICS, TOPIC_METRICS_SETTLED, TOPIC_JOINTS, TOPIC_MODE)
 
 #: Joint names of JointState messages, in axis order (0 = azimuth, 1 = elevation).
 JOINT_NAMES = ('azimuth_joint', 'elevation_joint')

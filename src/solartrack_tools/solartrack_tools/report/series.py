@@ -15,6 +15,7 @@ from solartrack_tools.report.runs import (
     TOPIC_ENERGY,
     TOPIC_JOINTS,
     TOPIC_METRICS,
+    TOPIC_MODE,
     TOPIC_SUN,
     TOPIC_TRUTH,
 )
@@ -288,3 +289,27 @@ def observer_gains(run):
         for k, (item, count) in enumerate(zip(flat, lengths)):
             values[k, :count] = np.asarray(item[:2 * count], dtype=np.float64).reshape(count, 2)
     return Series(run.hours(data.t_ns), values, '', f'{TOPIC_CONTROLLER} observer_gain')
+
+
+def mode_intervals(run):
+    """
+    Return the supervisor's modes other than TRACK as intervals of the report's time axis.
+
+    Parameters
+    ----------
+    run : solartrack_tools.report.runs.Run
+        A run; a bag without ``/solartrack/supervisor/mode`` gives none.
+
+    Returns
+    -------
+    list of tuple
+        ``(start_h, end_h, mode_name)``, the last one open (``end_h`` infinite). [h]
+
+    """
+    if not run.has(TOPIC_MODE):
+        return []
+    data = run.topics[TOPIC_MODE]
+    starts = run.hours(data.stamp_ns)
+    names = [str(n) for n in data.fields['mode_name']]
+    ends = list(starts[1:]) + [np.inf]
+    return [(float(a), float(b), n) for a, b, n in zip(starts, ends, names) if n != 'TRACK']
