@@ -76,6 +76,8 @@ def test_report_best_configuration_and_files(tmp_path):
     assert list(best['season']) == ['Dec-Feb', 'Jun-Aug']
     assert list(best['controller']) == ['aadrc', 'aadrc']
     assert list(best['aadrc.l1']) == [0.1, 0.1]
+    assert list(best['configurations']) == [4, 4] and list(best['within_bound']) == [2, 2]
+    assert list(best['mean_electrical_energy_wh']) == [8.0, 9.0]
     sens = pd.read_csv(out / 'sensitivity.csv').set_index(['parameter', 'controller'])
     assert sens.loc[('aadrc.l1', 'aadrc'), 'electrical_energy_wh'] < -0.5
     assert sens.loc[('aadrc.l1', 'aadrc'), 'settled_pointing_error_max_rad'] > 0.5

@@ -5,10 +5,11 @@ The report of a study: ``solartrack sweep report DIR`` writes DIR/report/.
   against energy (electrical Wh and integral u^2 dt): the runs no other run of the same
   controller beats on both (:func:`pareto_mask`), as four panels of ``pareto.png`` and a
   table.
-- **Best configuration** per site and season under the error bound: among the runs whose
-  settled max pointing error is within ``error_bound_deg``, the one with the least electrical
-  energy (seasons by day of year: Dec-Feb, Mar-May, Jun-Aug, Sep-Nov, named for the northern
-  hemisphere).
+- **Best configuration** per site and season under the error bound: a configuration is the
+  controller, the case and every varied parameter but the site and the day; among those whose
+  every run in the season has a settled max pointing error within ``error_bound_deg``, the one
+  with the least mean electrical energy over its runs (seasons by day of year: Dec-Feb,
+  Mar-May, Jun-Aug, Sep-Nov, named for the northern hemisphere).
 - **Sensitivity** of each metric to each varied numeric parameter (each component of a
   list-valued one, ``aadrc.k_poles_rad_s[1]``): Spearman's rank correlation within each
   controller (a monotone effect of +-1, none 0), ``sensitivity.png``.
@@ -34,6 +35,7 @@ ENERGIES = (('electrical_energy_wh', 'electrical energy [Wh]', 1.0),
 #: Metrics whose sensitivity is reported.
 SENSITIVITY_METRICS = ('settled_pointing_error_max_rad', 'settled_pointing_error_rms_rad',
                        'electrical_energy_wh', 'control_effort_nm2_s', 'dni_loss_wh_m2')
+_SITE_AXES = ('day_of_year', 'latitude_deg', 'longitude_deg', 'window')
 SEASONS = ('Dec-Feb', 'Mar-May', 'Jun-Aug', 'Sep-Nov')
 _MONTH_STARTS = (1, 32, 60, 91, 121, 152, 182, 213, 244, 274, 305, 335)
 
@@ -188,21 +190,30 @@ def analyse(frame, axes, error_bound_deg):
     ok['site'] = [f'{lat:.2f}, {lon:.2f}' for lat, lon in zip(ok['latitude_deg'],
                                                               ok['longitude_deg'])]
     bound_rad = math.radians(error_bound_deg)
+    # A configuration: the controller, the case and every varied parameter but the site and
+    # the day. Its runs in a season must all be within the bound; the least mean energy wins.
+    config_cols = ['controller', 'case'] + [p for p in params if p not in _SITE_AXES
+                                            and p != 'case']
     best_rows = []
     for (site, name), group in ok.groupby(['site', 'season'], sort=True):
-        within = group[group['settled_pointing_error_max_rad'] <= bound_rad]
-        if within.empty:
-            best_rows.append({'site': site, 'season': name, 'runs': len(group),
-                              'within_bound': 0, 'controller': None})
-            continue
-        row = within.sort_values(['electrical_energy_wh', 'key']).iloc[0]
-        best_rows.append({'site': site, 'season': name, 'runs': len(group),
-                          'within_bound': len(within), 'controller': row['controller'],
-                          'key': row['key'],
-                          'settled_max_deg': math.degrees(row['settled_pointing_error_max_rad']),
-                          'electrical_energy_wh': row['electrical_energy_wh'],
-                          'dni_loss_wh_m2': row['dni_loss_wh_m2'],
-                          **{p: row[p] for p in params}})
+        candidates = []
+        for _, config in group.groupby(config_cols, dropna=False, sort=True):
+            worst = config['settled_pointing_error_max_rad'].max()
+            if worst <= bound_rad:
+                candidates.append((config['electrical_energy_wh'].mean(), config))
+        entry = {'site': site, 'season': name, 'runs': len(group),
+                 'configurations': group.groupby(config_cols, dropna=False).ngroups,
+                 'within_bound': len(candidates)}
+        if candidates:
+            energy, config = min(candidates, key=lambda c: (c[0], sorted(c[1]['key'])))
+            first = config.iloc[0]
+            entry.update({**{c: first[c] for c in config_cols},
+                          'days': ' '.join(str(int(d)) for d in sorted(config['day_of_year'])),
+                          'worst_settled_max_deg':
+                              math.degrees(config['settled_pointing_error_max_rad'].max()),
+                          'mean_electrical_energy_wh': energy,
+                          'mean_dni_loss_wh_m2': config['dni_loss_wh_m2'].mean()})
+        best_rows.append(entry)
     best = pd.DataFrame(best_rows)
     sens_rows = []
     for axis in _numeric_axes(ok, axes):
@@ -349,7 +360,8 @@ def write_report(directory, error_bound_deg=None, dpi=110):
     intro = (f'{len(frame)} runs ({len(ok)} ok, {result["failed"]} failed); varied: '
              f'{", ".join(axes) or "nothing"}; software {meta.get("version", "?")}. '
              f'Error bound for the best configurations: settled max pointing error <= '
-             f'{bound:g} deg; best = least electrical energy within it.')
+             f'{bound:g} deg in every run of the season; best = least mean electrical energy '
+             'among the configurations within it.')
     if result['unsettled']:
         intro += (f' {result["unsettled"]} runs are shorter than their settling time: their '
                   'whole-window errors stand in for the settled ones.')
