@@ -336,18 +336,29 @@ def run_point(point, bag_dir=None):
     return {**flat_metrics(metrics_summary(result, wall)), 'wall_s': wall}
 
 
-#: Modules whose source makes up the software version of a result (the kernels a run uses).
-_VERSION_PACKAGES = ('solartrack_control', 'solartrack_sim', 'solartrack_ephemeris')
-_VERSION_MODULES = ('engine.py', 'metrics.py', 'irradiance.py', 'simulate.py', 'sweep/point.py')
+#: The modules a run executes; the software version digests their import closure.
+_RUN_MODULES = ('solartrack_tools.sweep.point', 'solartrack_tools.engine',
+                'solartrack_tools.simulate', 'solartrack_tools.irradiance',
+                'solartrack_tools.runbag')
+_CLOSURE = """
+import sys
+for name in {modules!r}:
+    __import__(name)
+for name, module in sorted(sys.modules.items()):
+    if name.split('.')[0].startswith('solartrack_') and getattr(module, '__file__', None):
+        print(module.__file__)
+"""
+_VERSION = {}
 
 
 def software_version():
     """
     Return the software version a result is keyed with.
 
-    The package version and a digest of the source of every module a run executes (the
-    control, sim and ephemeris packages without their ROS nodes, and the engine's modules),
-    so an edit to a kernel invalidates the results made with the old one.
+    The package version and a digest of the source of every solartrack module a run imports
+    (found by importing the run's modules in a fresh interpreter), so an edit to a kernel
+    invalidates the results made with the old one and an edit elsewhere (a node, the report,
+    the supervisor) does not. Computed once per process.
 
     Returns
     -------
@@ -355,24 +366,25 @@ def software_version():
         ``<solartrack_tools version>+<12 hex digits>``.
 
     """
-    import importlib
     import importlib.metadata
+    import subprocess
+    import sys
 
+    if 'version' in _VERSION:
+        return _VERSION['version']
+    listing = subprocess.run([sys.executable, '-c', _CLOSURE.format(modules=_RUN_MODULES)],
+                             capture_output=True, text=True, check=True).stdout
     digest = hashlib.sha256()
-    files = []
-    for name in _VERSION_PACKAGES:
-        root = Path(importlib.import_module(name).__file__).parent
-        files += [p for p in sorted(root.rglob('*.py')) if 'nodes' not in p.parts]
-    tools = Path(__file__).resolve().parent.parent
-    files += [tools / m for m in _VERSION_MODULES]
-    for path in files:
+    for line in sorted(set(listing.split())):
+        path = Path(line)
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     try:
         base = importlib.metadata.version('solartrack_tools')
     except importlib.metadata.PackageNotFoundError:
         base = 'unknown'
-    return f'{base}+{digest.hexdigest()[:12]}'
+    _VERSION['version'] = f'{base}+{digest.hexdigest()[:12]}'
+    return _VERSION['version']
 
 
 def metric_columns():
