@@ -15,7 +15,7 @@ pytestmark = pytest.mark.graph
     ('supervisor.rate_limit_rad_s:=[0.1]', 'rate_limit_rad_s must be two numbers'),
     ('supervisor.q_max_rad:=[7.0,1.0]', 'stow_elevation_rad must be a finite number in '
      '[-0.1, 1.0], got 1.5707963267948966'),
-    ('supervisor.tick_s:=0', "parameter supervisor.tick_s=0: expected a double"),
+    ('supervisor.tick_s:=0', 'parameter supervisor.tick_s=0: expected a double'),
 ])
 def test_bad_parameters_refuse_the_start(ros_env, override, text):
     executable = os.path.join(os.path.dirname(sys.executable), 'supervisor')
