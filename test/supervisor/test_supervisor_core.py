@@ -344,3 +344,20 @@ def test_a_controller_fault_must_last_controller_fault_s():
         modes.append(out.mode)
     assert modes == [sv.TRACK] * 6 + [sv.FAULT] * 2
     assert 'for 0.300 s' in state.fault_cause
+
+
+def test_track_holds_before_the_sun_reference_leaves_the_cable_wrap():
+    # Azimuth 6.0 rad moving at 0.01 rad/s reaches the 2 pi limit after 28.3 s: inside the
+    # 30 s look-ahead from the start, so TRACK comes to rest (HOLD) inside the limits.
+    cfg = config()
+    sun = synthetic_sun(q0=(6.0, 0.6), rate=(0.01, 0.0), wobble_rad=0.0)
+    state = sv.initial_state(cfg, 0.0)
+    state, out = sv.step(cfg, state, inputs(0.0, sun), cfg.tick_s)
+    assert out.mode == sv.HOLD and 'soft limit' in out.transitions[0].cause
+    rest = reference(state.plan, state.plan.settled_s + 1.0, sun)
+    assert rest[0, 0] < 2 * math.pi and np.allclose(rest[:, 1:], 0.0)
+    assert_c2_and_limits(cfg, state.plan, sun, 0.0, state.plan.settled_s + 1.0)
+    # The operator's TRACK is refused with the reason while the sun is about to leave.
+    _, reply, out = sv.request(cfg, state, ('set_mode', 'TRACK'), inputs(1.0, sun))
+    assert not reply.accepted and 'soft joint limits' in reply.message
+    assert out.mode == sv.HOLD

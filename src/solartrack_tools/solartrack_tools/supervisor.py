@@ -455,13 +455,12 @@ def _resolve(config, state, inputs, cause_hint=''):
     if state.requested == MANUAL and ('wind' in causes or 'night' in causes
                                       or 'sun' in causes):
         state = dataclasses.replace(state, requested=TRACK)
-    if state.mode == TRACK and not state.fault_cause and not causes and inputs.sun is not None:
-        ahead = inputs.sun.state(inputs.t_s + config.limit_lookahead_s)
-        if ahead is not None and not shaping.position_ok(ahead[:, 0], config.limits):
-            state = dataclasses.replace(state, requested=HOLD)
-            cause_hint = (f'soft limit: the sun reference leaves the joint limits within '
-                          f'{config.limit_lookahead_s:g} s')
     mode = _desired(state, causes)
+    if mode == TRACK and _sun_leaves_limits(config, inputs):
+        state = dataclasses.replace(state, requested=HOLD)
+        mode = HOLD
+        cause_hint = (f'soft limit: the sun reference leaves the joint limits within '
+                      f'{config.limit_lookahead_s:g} s')
     if mode == state.mode:
         return state, ()
     cause = cause_hint or _cause(config, state, mode, causes)
@@ -472,6 +471,14 @@ def _resolve(config, state, inputs, cause_hint=''):
                                   HOLD, cause + '; no bridge onto the sun fits the limits: '
                                   'HOLD')
     return new, (() if change is None else (change,))
+
+
+def _sun_leaves_limits(config, inputs):
+    """Return whether the sun reference is outside the soft limits limit_lookahead_s ahead."""
+    if inputs.sun is None:
+        return False
+    ahead = inputs.sun.state(inputs.t_s + config.limit_lookahead_s)
+    return ahead is not None and not shaping.position_ok(ahead[:, 0], config.limits)
 
 
 def _cause(config, state, mode, causes):
@@ -666,6 +673,9 @@ def _set_mode(config, state, name, inputs, auto):
                             ), ()
     if mode == TRACK and inputs.sun is None:
         return state, Reply(False, 'refused: no sun reference'), ()
+    if mode == TRACK and _sun_leaves_limits(config, inputs):
+        return state, Reply(False, 'refused: the sun reference leaves the soft joint limits '
+                            f'within {config.limit_lookahead_s:g} s'), ()
     if mode == state.mode and state.requested == mode:
         return state, Reply(True, f'already in {name}'), ()
     asked = dataclasses.replace(state, requested=mode)
