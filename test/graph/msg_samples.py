@@ -68,6 +68,24 @@ SAMPLES = {
         'pointing_error_max_rad': 0.0091,
         'estimation_index': NAN,  # NaN without ground truth: must survive the trip
     },
+    'SupervisorMode': {
+        'header': _STAMP,
+        'mode': 1,               # STOW
+        'mode_name': 'STOW',
+        'previous_mode': 0,      # TRACK
+        'cause': 'wind: 3 s gust 15.2 m/s > stow_gust_m_s 14.0',
+        'stow_causes': ['wind', 'operator'],
+        'fault_cause': 'none, but not empty',
+        'wind_gust_m_s': 15.25,
+        'wind_mean_m_s': 9.875,
+        'bridge_end_s': 1617458412.5,
+        'transitions': 2**32 - 2,  # near the top of the uint32 range
+    },
+    'WindSpeed': {
+        'header': _STAMP,
+        'speed_m_s': 7.3125,
+        'direction_rad': NAN,    # unknown direction: NaN must survive the trip
+    },
 }
 
 TYPE_NAMES = tuple(sorted(SAMPLES))

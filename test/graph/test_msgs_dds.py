@@ -18,7 +18,8 @@ import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PEER = os.path.join(HERE, 'msg_peer.py')
-TYPE_NAMES = ('ControllerState', 'Energy', 'SunReference', 'TrackingMetrics')
+TYPE_NAMES = ('ControllerState', 'Energy', 'SunReference', 'SupervisorMode',
+              'TrackingMetrics', 'WindSpeed')
 
 
 def _stop(process):
