@@ -5,9 +5,9 @@ The report of a study: ``solartrack sweep report DIR`` writes DIR/report/.
   against energy (electrical Wh and integral u^2 dt): the runs no other run of the same
   controller beats on both (:func:`pareto_mask`), as four panels of ``pareto.png`` and a
   table.
-- **Best configuration** per site and season under the error bound: a configuration is the
-  controller, the case and every varied parameter but the site and the day; among those whose
-  every run in the season has a settled max pointing error within ``error_bound_deg``, the one
+- **Best configuration** per site, season and case under the error bound: a configuration is
+  the controller and every varied parameter but the site, the day and the case; among those
+  whose every run in the season has a settled max pointing error within ``error_bound_deg``, the one
   with the least mean electrical energy over its runs (seasons by day of year: Dec-Feb,
   Mar-May, Jun-Aug, Sep-Nov, named for the northern hemisphere).
 - **Sensitivity** of each metric to each varied numeric parameter (each component of a
@@ -190,18 +190,19 @@ def analyse(frame, axes, error_bound_deg):
     ok['site'] = [f'{lat:.2f}, {lon:.2f}' for lat, lon in zip(ok['latitude_deg'],
                                                               ok['longitude_deg'])]
     bound_rad = math.radians(error_bound_deg)
-    # A configuration: the controller, the case and every varied parameter but the site and
-    # the day. Its runs in a season must all be within the bound; the least mean energy wins.
-    config_cols = ['controller', 'case'] + [p for p in params if p not in _SITE_AXES
-                                            and p != 'case']
+    # A configuration: the controller and every varied parameter but the site, the day and
+    # the case (conditions, not choices). Its runs in a site, season and case must all be
+    # within the bound; the least mean energy wins.
+    config_cols = ['controller'] + [p for p in params if p not in _SITE_AXES
+                                    and p != 'case']
     best_rows = []
-    for (site, name), group in ok.groupby(['site', 'season'], sort=True):
+    for (site, name, case), group in ok.groupby(['site', 'season', 'case'], sort=True):
         candidates = []
         for _, config in group.groupby(config_cols, dropna=False, sort=True):
             worst = config['settled_pointing_error_max_rad'].max()
             if worst <= bound_rad:
                 candidates.append((config['electrical_energy_wh'].mean(), config))
-        entry = {'site': site, 'season': name, 'runs': len(group),
+        entry = {'site': site, 'season': name, 'case': case, 'runs': len(group),
                  'configurations': group.groupby(config_cols, dropna=False).ngroups,
                  'within_bound': len(candidates)}
         if candidates:
@@ -368,7 +369,7 @@ def write_report(directory, error_bound_deg=None, dpi=110):
     sections = [
         ('Pareto front (settled max pointing error vs electrical energy)', pareto_short,
          'All four combinations of error and energy are in pareto.csv.'),
-        ('Best configuration per site and season', result['best'], ''),
+        ('Best configuration per site, season and case', result['best'], ''),
         ('Sensitivity (Spearman rank correlation, per controller)', result['sensitivity'],
          '+1: the metric rises with the parameter, -1: it falls, 0: no monotone effect.'),
     ]
