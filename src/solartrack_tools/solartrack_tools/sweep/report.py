@@ -7,9 +7,9 @@ The report of a study: ``solartrack sweep report DIR`` writes DIR/report/.
   table.
 - **Best configuration** per site, season and case under the error bound: a configuration is
   the controller and every varied parameter but the site, the day and the case; among those
-  whose every run in the season has a settled max pointing error within ``error_bound_deg``, the one
-  with the least mean electrical energy over its runs (seasons by day of year: Dec-Feb,
-  Mar-May, Jun-Aug, Sep-Nov, named for the northern hemisphere).
+  whose every run in the season has a settled max pointing error within ``error_bound_deg``,
+  the one with the least mean electrical energy over its runs (seasons by day of year:
+  Dec-Feb, Mar-May, Jun-Aug, Sep-Nov, named for the northern hemisphere).
 - **Sensitivity** of each metric to each varied numeric parameter (each component of a
   list-valued one, ``aadrc.k_poles_rad_s[1]``): Spearman's rank correlation within each
   controller (a monotone effect of +-1, none 0), ``sensitivity.png``.
