@@ -123,7 +123,7 @@ def write_project_bag(path, arrays, **writer_kwargs):
             t, samples=arrays['samples'], duration_s=arrays['samples'] * 1e-3,
             error_rms_rad=arrays['rms'], error_max_abs_rad=arrays['rms'] * 2,
             pointing_error_rms_rad=arrays['rms'][:, 0], pointing_error_max_rad=arrays['rms'][:, 1],
-            estimation_index=arrays['estimation']),
+            estimation_index=arrays['estimation'], dni_loss_wh_m2=arrays['rms'][:, 0] * 3.0),
         topics.METRICS_SETTLED: sb.encode_tracking_metrics(
             t, samples=arrays['samples'] // 2, duration_s=arrays['samples'] * 5e-4,
             error_rms_rad=arrays['rms'] / 2, error_max_abs_rad=arrays['rms'],

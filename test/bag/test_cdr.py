@@ -58,7 +58,8 @@ def _reference_messages(store, arrays, i):
             error_max_abs_rad=arrays['rms'][i] * 2,
             pointing_error_rms_rad=arrays['rms'][i, 0],
             pointing_error_max_rad=arrays['rms'][i, 1],
-            estimation_index=arrays['estimation'][i]),
+            estimation_index=arrays['estimation'][i],
+            dni_loss_wh_m2=arrays['rms'][i, 0] * 3.0),
         topics.DIAGNOSTICS: types['diagnostic_msgs/msg/DiagnosticArray'](
             header=_header(store, t), status=[diag_status]),
     }
@@ -241,7 +242,8 @@ def _rclpy_ours(msg_module, arrays, i):
             error_rms_rad=arrays['rms'][i], error_max_abs_rad=arrays['rms'][i] * 2,
             pointing_error_rms_rad=float(arrays['rms'][i, 0]),
             pointing_error_max_rad=float(arrays['rms'][i, 1]),
-            estimation_index=float(arrays['estimation'][i]))),
+            estimation_index=float(arrays['estimation'][i]),
+            dni_loss_wh_m2=float(arrays['rms'][i, 0] * 3.0))),
     }
 
 

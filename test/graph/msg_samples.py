@@ -67,6 +67,7 @@ SAMPLES = {
         'pointing_error_rms_rad': 0.0024,
         'pointing_error_max_rad': 0.0091,
         'estimation_index': NAN,  # NaN without ground truth: must survive the trip
+        'dni_loss_wh_m2': 0.0123,
     },
     'SupervisorMode': {
         'header': _STAMP,

@@ -48,6 +48,10 @@ def test_lockstep_graph_metrics_equal_the_engine_bit_for_bit(run_up, controller,
     assert graph['settled']['samples'] == settled.samples == duration * 500
     assert graph['settled']['error_max_abs_rad'] == settled.error_max_abs_rad.tolist()
     assert graph['settled']['error_rms_rad'] == settled.error_rms_rad.tolist()
+    # The collector loss (clear-sky DNI x (1 - cos p)): the metrics node integrates it with
+    # the engine's DNI table, so it is the engine's to the last bit as well.
+    assert (graph['dni_loss_wh_m2'], graph['settled']['dni_loss_wh_m2']) == \
+        result.dni_loss_wh_m2
     # The figure people read: the tracking error, printed for the record.
     print(f'{controller}-{case}: settled max error az/el '
           f'{math.degrees(settled.error_max_abs_rad[0]):.4f}/'

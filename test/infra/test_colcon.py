@@ -25,7 +25,7 @@ EXECUTABLES = {
     'solartrack_control': ['controller'],
     'solartrack_ephemeris': ['sun_reference'],
     'solartrack_sim': ['plant', 'stm32_bridge'],
-    'solartrack_tools': ['metrics', 'solartrack'],
+    'solartrack_tools': ['metrics', 'solartrack', 'supervisor'],
 }
 
 pytestmark = pytest.mark.slow

@@ -52,3 +52,48 @@ def test_a_sweep_runs_on_a_local_cluster_and_a_second_run_skips_it(tmp_path):
     second = _run(*args)
     assert second.returncode == 0
     assert '2 already done, 0 to run' in second.stdout and 'nothing to run' in second.stdout
+
+
+def test_a_sweep_runs_on_a_separate_scheduler_and_worker(tmp_path):
+    # --scheduler tcp://HOST:PORT, as on other machines: a `dask scheduler` and a `dask
+    # worker` started by hand (here on the loopback interface), the sweep only a client.
+    import json
+    import time
+
+    import pandas as pd
+
+    dask = os.path.join(os.path.dirname(sys.executable), 'dask')
+    info = tmp_path / 'scheduler.json'
+    started = []
+    try:
+        started.append(subprocess.Popen(
+            [dask, 'scheduler', '--host', '127.0.0.1', '--port', '0', '--no-dashboard',
+             '--scheduler-file', str(info)], stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL, cwd=tmp_path))
+        deadline = time.monotonic() + 60
+        while not info.exists() or not info.read_text().strip():
+            assert time.monotonic() < deadline, 'the scheduler wrote no address'
+            time.sleep(0.2)
+        time.sleep(0.2)
+        address = json.loads(info.read_text())['address']
+        assert address.startswith('tcp://127.0.0.1:')
+        started.append(subprocess.Popen(
+            [dask, 'worker', address, '--nworkers', '1', '--nthreads', '1',
+             '--no-dashboard', '--host', '127.0.0.1'], stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL, cwd=tmp_path))
+        spec = tmp_path / 'one.yaml'
+        spec.write_text('base: {start: "11:00", end: "11:00.1"}\ngrid: {controller: [pid]}\n')
+        result = _run(str(spec), '--out', str(tmp_path / 'out'), '--scheduler', address)
+        assert result.returncode == 0, result.stderr
+        assert address in result.stdout and '1 ok, 0 failed, 0 skipped' in result.stdout
+        table = pd.read_parquet(tmp_path / 'out' / 'results')
+        assert list(table['status']) == ['ok'] and list(table['controller']) == ['pid']
+        assert table['worker'][0].startswith('tcp://127.0.0.1:')
+    finally:
+        for process in reversed(started):
+            process.terminate()
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()

@@ -10,6 +10,8 @@ integrated metrics must equal the engine's bit for bit whenever no message is lo
 message must drop exactly its sample.
 """
 
+import math
+
 import numpy as np
 import pytest
 from solartrack_control import layout as cl
@@ -178,3 +180,20 @@ def test_a_topic_that_stops_is_bounded_by_max_pending(recorded):
         live.add_energy(*energy[k])
     assert len(live.truth) <= 100 and len(live.energy) <= 100
     assert live.dropped == 900
+
+
+def test_collector_loss_equals_the_engine_with_the_table_the_graph_passes(recorded):
+    # solartrack up hands the metrics node engine.scenario_dni_table(scenario): with it, the
+    # live collector loss is the engine's bit for bit, and the bags' per-row loss (L_LOSS)
+    # ends at the same value.
+    result, knots, *streams = recorded
+    order = [s for _ in range(len(streams[0])) for s in (0, 1, 2)]
+    live = _live(knots, dni_table=E.scenario_dni_table(result.scenario))
+    _feed(live, _interleave(streams, order))
+    whole, settled = result.dni_loss_wh_m2
+    assert 0.0 < settled < whole
+    assert live.dni_loss_wh_m2(0) == whole and live.dni_loss_wh_m2(1) == settled
+    assert result.log[-1, E.L_LOSS] / 3600.0 == whole
+    assert math.isnan(_live(knots).dni_loss_wh_m2(0))     # no table: unknown, not zero
+    with pytest.raises(ValueError, match='dni_table'):
+        LiveMetrics(0.001, SETTLE_S, 'stamp', dni_table=[0.0, 800.0])

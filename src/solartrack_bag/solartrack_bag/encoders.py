@@ -282,7 +282,8 @@ def encode_energy(stamp_ns, *, effort_squared_nm2, mechanical_power_w, electrica
 
 def encode_tracking_metrics(stamp_ns, *, samples, duration_s, error_rms_rad, error_max_abs_rad,
                             pointing_error_rms_rad, pointing_error_max_rad,
-                            estimation_index=np.nan, frame_id='', registry=None):
+                            estimation_index=np.nan, dni_loss_wh_m2=np.nan, frame_id='',
+                            registry=None):
     """
     Encode ``solartrack_msgs/msg/TrackingMetrics`` messages.
 
@@ -300,6 +301,9 @@ def encode_tracking_metrics(stamp_ns, *, samples, duration_s, error_rms_rad, err
         Shape (N,). [rad]
     estimation_index : float or array_like
         J (NaN without the true state), shape (N,) or one value.
+    dni_loss_wh_m2 : float or array_like
+        Collector loss from pointing error (NaN where unknown), shape (N,) or one value.
+        [Wh/m^2]
     frame_id : str
         Header frame id.
     registry : MsgRegistry, optional
@@ -317,7 +321,8 @@ def encode_tracking_metrics(stamp_ns, *, samples, duration_s, error_rms_rad, err
         'error_rms_rad': (error_rms_rad, (2,)), 'error_max_abs_rad': (error_max_abs_rad, (2,)),
         'pointing_error_rms_rad': (pointing_error_rms_rad, ()),
         'pointing_error_max_rad': (pointing_error_max_rad, ()),
-        'estimation_index': (estimation_index, ())})
+        'estimation_index': (estimation_index, ()),
+        'dni_loss_wh_m2': (dni_loss_wh_m2, ())})
     per_message.update(varying)
     constant['header.frame_id'] = frame_id
     return encode_batch(

@@ -56,7 +56,8 @@ L_ACC = L_WIND + 2         # N_ACC: metrics accumulator after this tick
 L_FAULTS = L_ACC + mt.N_ACC  # 1: bit field of faults seen at this tick
 L_TAU_PREV = L_FAULTS + 1  # 2: torque applied over the previous sample (/joint_states effort:
 #                            what the sensors see at t_k, before this tick's command) [N m]
-N_LOG = L_TAU_PREV + 2
+L_LOSS = L_TAU_PREV + 2    # metrics.N_LOSS: collector-loss accumulator after this tick [J/m^2]
+N_LOG = L_LOSS + mt.N_LOSS
 
 # Fault bits (L_FAULTS and the run's fault mask); the plant's come from solartrack_sim.tick.
 FAULT_ENCODER = tk.FAULT_ENCODER
@@ -278,6 +279,31 @@ def dni_table(table, scenario):
                                scenario.n_steps * scenario.dt_s, config.elevation_m)
 
 
+def scenario_dni_table(scenario):
+    """
+    Return the clear-sky DNI table a scenario's run integrates its collector loss with.
+
+    The graph's metrics node gets this same table (solartrack_tools.graph), so its loss is
+    the engine's bit for bit.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+
+    Returns
+    -------
+    numpy.ndarray
+        :func:`dni_table` of the scenario's reference table. [s, W/m^2]
+
+    """
+    from solartrack_ephemeris import paper_reference_table
+
+    table = paper_reference_table(scenario.algorithm, scenario.night, scenario.start_h,
+                                  table_end_h(scenario))
+    return dni_table(table, scenario)
+
+
 def table_end_h(scenario):
     """
     Return the end of the reference table a scenario builds (the graph builds the same one).
@@ -448,6 +474,8 @@ def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, dt_ns, decimation, settle_
             row[L_FAULTS] = fault
             row[L_TAU_PREV] = tau_prev1
             row[L_TAU_PREV + 1] = tau_prev2
+            for i in range(mt.N_LOSS):
+                row[L_LOSS + i] = loss[i]
             rows += 1
         tau_prev1 = act_out[sa.OUT_TAU]
         tau_prev2 = act_out[sa.OUT_TAU + 1]

@@ -180,6 +180,8 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
     duration = window_s if duration_s is None else float(duration_s)
     if not (math.isfinite(duration) and 0.0 < duration <= window_s + 1e-9):
         raise ValueError(f'duration {duration_s!r} s must be in (0, {window_s:g}] (the window)')
+    from solartrack_tools import engine
+
     lockstep = mode == 'lockstep'
     sim_time = {'use_sim_time': lockstep}
     rec = 1 if record else 0
@@ -193,6 +195,7 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                           'solartrack_tools.nodes.metrics', dict(
                               sim_time, dt_s=scenario.dt_s, settle_s=scenario.settle_s,
                               join='stamp' if lockstep else 'latest', duration_s=duration,
+                              dni_table=engine.scenario_dni_table(scenario).tolist(),
                               publish_period_s=1.0,
                               **{'min_subscribers.metrics': rec + (1 if monitor else 0)})))
     nodes.append(NodePlan('sun_reference', 'solartrack_ephemeris', 'sun_reference',

@@ -57,6 +57,10 @@ class LiveMetrics:
     max_pending : int
         Waiting messages kept per topic before the oldest sample is dropped (600000: ten
         minutes at 1 kHz, about 150 MB).
+    dni_table : array_like, optional
+        The window's clear-sky DNI table (``[step_s, DNI...]`` from the window's start,
+        solartrack_tools.irradiance.clear_sky_dni_table: the engine's ``dni_p``) for the
+        collector loss; None or empty: the loss is unknown (NaN). [s, W/m^2]
 
     Attributes
     ----------
@@ -67,7 +71,8 @@ class LiveMetrics:
 
     """
 
-    def __init__(self, dt_s=1e-3, settle_s=300.0, join='stamp', max_pending=600_000):
+    def __init__(self, dt_s=1e-3, settle_s=300.0, join='stamp', max_pending=600_000,
+                 dni_table=None):
         if join not in JOINS:
             raise ValueError(f'join={join!r} must be one of {list(JOINS)}')
         if not (math.isfinite(dt_s) and dt_s > 0.0):
@@ -83,6 +88,12 @@ class LiveMetrics:
         self._older = []           # earlier followers, newest first (a supervisor's)
         self._t0_ns = None
         self.acc = np.zeros(mt.N_ACC)
+        dni = np.asarray(dni_table if dni_table is not None else (), dtype=np.float64)
+        if dni.size and (dni.size < 2 or not np.all(np.isfinite(dni)) or dni[0] <= 0.0):
+            raise ValueError(f'dni_table must be [step_s > 0, DNI...], finite; got {dni.size} '
+                             'values')
+        self.dni_p = dni if dni.size else None
+        self.loss = np.zeros(mt.N_LOSS)     # collector loss, the engine's accumulator [J/m^2]
         self.truth = {}
         self.energy = {}
         self.estimate = {}
@@ -233,6 +244,9 @@ class LiveMetrics:
         self._terms[:] = terms
         mt.accumulate_kernel(self.acc, self.dt_s, t_s, self.settle_s, self._x, q_ref,
                              np.asarray(x_hat, dtype=float), self._terms)
+        if self.dni_p is not None:
+            mt.dni_loss_kernel(self.loss, self.dt_s, t_s, self.settle_s, self._x, q_ref,
+                               mt.dni_at_kernel(self.dni_p, t_s))
         self.last_t_ns = t_ns
         self.samples += 1
         return True
@@ -244,3 +258,9 @@ class LiveMetrics:
     def metrics(self, block=0):
         """Decode the accumulator: block 0 is the whole window, block 1 the settled part."""
         return mt.decode(self.acc, block)
+
+    def dni_loss_wh_m2(self, block=0):
+        """Return the collector loss of a block (the engine's decode), NaN if unknown."""
+        if self.dni_p is None:
+            return math.nan
+        return mt.decode_loss(self.loss)[block]

@@ -177,12 +177,13 @@ class RunBag:
         self.writer.write_interleaved(batches)
 
 
-def _metrics(t_ns, m):
+def _metrics(t_ns, m, loss_j_m2):
     return encode_tracking_metrics(
         t_ns, samples=m.samples.astype(np.uint64), duration_s=m.duration_s,
         error_rms_rad=m.error_rms_rad, error_max_abs_rad=m.error_max_abs_rad,
         pointing_error_rms_rad=m.pointing_error_rms_rad,
-        pointing_error_max_rad=m.pointing_error_max_rad, estimation_index=m.estimation_index)
+        pointing_error_max_rad=m.pointing_error_max_rad, estimation_index=m.estimation_index,
+        dni_loss_wh_m2=loss_j_m2 / 3600.0)
 
 
 def encode_rows(assembly, rows, t0_ns, dt_ns):
@@ -253,9 +254,9 @@ def encode_rows(assembly, rows, t0_ns, dt_ns):
             control_effort_nm2_s=m.control_effort_nm2_s,
             mechanical_energy_j=m.mechanical_energy_j,
             electrical_energy_j=m.electrical_energy_j),
-        TOPIC_METRICS: _metrics(t_ns, m),
+        TOPIC_METRICS: _metrics(t_ns, m, rows[:, E.L_LOSS]),
         # The same from the scenario's settle_s on (NaN before: nothing integrated yet).
-        TOPIC_METRICS_SETTLED: _metrics(t_ns, m_settled),
+        TOPIC_METRICS_SETTLED: _metrics(t_ns, m_settled, rows[:, E.L_LOSS + 1]),
         # Simulation only: true angle and rate, and the torque applied over the next sample.
         TOPIC_TRUTH: encode_joint_state(t_ns, position=x[:, 0:2], velocity=x[:, 2:4],
                                         effort=act[:, sa.OUT_TAU_DRIVE:sa.OUT_TAU_DRIVE + 2]),

@@ -438,12 +438,13 @@ def _summary(scenario, the_plan, monitor, wall, record):
             'error_rms_rad': list(m.error_rms_rad), 'error_max_abs_rad': list(
                 m.error_max_abs_rad), 'pointing_error_rms_rad': m.pointing_error_rms_rad,
             'pointing_error_max_rad': m.pointing_error_max_rad,
-            'estimation_index': m.estimation_index})
+            'estimation_index': m.estimation_index, 'dni_loss_wh_m2': m.dni_loss_wh_m2})
     if s is not None:
         out['settled'] = {'from_s': scenario.settle_s, 'samples': int(s.samples),
                           'error_rms_rad': _finite_or_none(s.error_rms_rad),
                           'error_max_abs_rad': _finite_or_none(s.error_max_abs_rad)
-                          if s.samples else None}
+                          if s.samples else None,
+                          'dni_loss_wh_m2': s.dni_loss_wh_m2 if s.samples else None}
     return out
 
 

@@ -39,6 +39,10 @@ PARAMS = [
           read_only=True, low=0.001, high=3600.0),
     Param('duration_s', 0.0, 'Length of the run: the last sample publishes and ends the node '
           '(0: open-ended). [s]', read_only=True, low=0.0, high=1e6),
+    Param('dni_table', [], "The window's clear-sky DNI table for the collector loss: "
+          '[step_s, DNI every step_s from the window start...] (solartrack up passes the '
+          "engine's; solartrack_tools.irradiance.clear_sky_dni_table); empty: the loss is "
+          'NaN. [s, W/m^2]', read_only=True, kind='double_array'),
     Param('min_subscribers.metrics', 0, 'Subscribers of the metrics to wait for before taking '
           'samples (lockstep start).', read_only=True, low=0, high=32),
 ]
@@ -60,7 +64,11 @@ class MetricsNode(Node):
             # over 60 s behind a CPU-bound neighbour once in a fresh-clone CI run).
             self.batch_period_s = 0.0
             self.nice_increment = 0
-        self.live = LiveMetrics(v['dt_s'], v['settle_s'], v['join'])
+        try:
+            self.live = LiveMetrics(v['dt_s'], v['settle_s'], v['join'],
+                                    dni_table=v['dni_table'])
+        except ValueError as error:
+            raise ValueError(f'parameter {error}') from None
         self.decimation = max(1, int(round(v['publish_period_s'] / v['dt_s'])))
         self.k_last = (int(round(v['duration_s'] / v['dt_s'])) - 1) if v['duration_s'] else None
         self.truth = wire.Decoder('sensor_msgs/msg/JointState',
@@ -182,6 +190,7 @@ class MetricsNode(Node):
             msg.pointing_error_rms_rad = float(m.pointing_error_rms_rad)
             msg.pointing_error_max_rad = float(m.pointing_error_max_rad)
             msg.estimation_index = float(m.estimation_index)
+            msg.dni_loss_wh_m2 = self.live.dni_loss_wh_m2(block)
             publisher.publish(msg)
         self.published += 1
         self.last_published = t_ns

@@ -28,6 +28,8 @@ COLUMNS = (
     ('pointing_rms_deg', 'pointing RMS', 'deg', '.4f'),
     ('pointing_max_deg', 'pointing max', 'deg', '.4f'),
     ('estimation_index', 'J', 'rad² s', '.4g'),
+    ('dni_loss_wh_m2', 'collector loss', 'Wh/m²', '.4g'),
+    ('settled_dni_loss_wh_m2', 'collector loss settled', 'Wh/m²', '.4g'),
     ('effort_az_nm2s', '∫u1² dt', 'N² m² s', '.4g'),
     ('effort_el_nm2s', '∫u2² dt', 'N² m² s', '.4g'),
     ('mechanical_az_j', 'mech. 1', 'J', '.4g'),
@@ -46,7 +48,7 @@ ID_COLUMNS = (('label', 'run'), ('case', 'case'), ('bag', 'bag'))
 TOPIC_COLUMNS = {
     TOPIC_METRICS: ('error_rms_az_deg', 'error_rms_el_deg', 'error_max_az_deg',
                     'error_max_el_deg', 'pointing_rms_deg', 'pointing_max_deg',
-                    'estimation_index', 'samples', 'duration_s'),
+                    'estimation_index', 'dni_loss_wh_m2', 'samples', 'duration_s'),
     TOPIC_ENERGY: ('effort_az_nm2s', 'effort_el_nm2s', 'mechanical_az_j', 'mechanical_el_j',
                    'electrical_az_wh', 'electrical_el_wh', 'electrical_total_wh'),
 }
@@ -59,6 +61,11 @@ def _number(value):
 
 def _last(data, field):
     return data[field][-1]
+
+
+def _loss(data):
+    # The collector loss (TrackingMetrics.dni_loss_wh_m2) is absent from older bags.
+    return _number(_last(data, 'dni_loss_wh_m2')) if 'dni_loss_wh_m2' in data.fields else None
 
 
 def metrics_row(run):
@@ -92,6 +99,7 @@ def metrics_row(run):
             'pointing_rms_deg': _number(math.degrees(_last(m, 'pointing_error_rms_rad'))),
             'pointing_max_deg': _number(math.degrees(_last(m, 'pointing_error_max_rad'))),
             'estimation_index': _number(_last(m, 'estimation_index')),
+            'dni_loss_wh_m2': _loss(m),
             'samples': int(_last(m, 'samples')),
             'duration_s': _number(_last(m, 'duration_s')),
         })
@@ -107,6 +115,7 @@ def metrics_row(run):
             'settled_rms_el_deg': _number(math.degrees(rms[1])),
             'settled_max_az_deg': _number(math.degrees(mx[0])),
             'settled_max_el_deg': _number(math.degrees(mx[1])),
+            'settled_dni_loss_wh_m2': _loss(m),
         })
     if run.has(TOPIC_ENERGY):
         e = run.topics[TOPIC_ENERGY]
