@@ -97,3 +97,41 @@ def test_a_sweep_runs_on_a_separate_scheduler_and_worker(tmp_path):
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
+
+
+def test_a_killed_sweep_loses_only_the_runs_in_flight(tmp_path):
+    # SIGKILL to the sweep and its whole local cluster once the first row is on disk: the
+    # rows written stay readable, and the second run does exactly the points not in them.
+    import signal
+    import time
+
+    import pandas as pd
+
+    spec = tmp_path / 'four.yaml'
+    spec.write_text('base: {start: "11:00", end: "11:00.1"}\n'
+                    'grid: {controller: [pid, ladrc], seed: [1, 2]}\n')
+    out = tmp_path / 'out'
+    args = (str(spec), '--out', str(out), '--workers', '1', '--dashboard', ':0', '--quiet')
+    process = subprocess.Popen([SOLARTRACK, 'sweep', *args], cwd=REPO,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                               start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list((out / 'results').glob('part-*.parquet')):
+            assert process.poll() is None, 'the sweep ended before it was killed'
+            assert time.monotonic() < deadline, 'no row written in 120 s'
+            time.sleep(0.05)
+    finally:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    kept = pd.read_parquet(out / 'results')
+    assert 1 <= len(kept) < 4 and set(kept['status']) == {'ok'}
+    second = _run(*args)
+    assert second.returncode == 0, second.stderr
+    assert f'{len(kept)} already done, {4 - len(kept)} to run' in second.stdout
+    table = pd.read_parquet(out / 'results')
+    assert len(table) == 4 and table['key'].is_unique and set(table['status']) == {'ok'}
+    assert set(kept['key']) <= set(table['key'])
+    # The rows kept from the killed run are the same rows, not runs done again.
+    again = table.set_index('key').loc[list(kept['key']), 'finished_unix_s']
+    assert list(again) == list(kept.set_index('key')['finished_unix_s'])
