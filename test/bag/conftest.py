@@ -110,7 +110,8 @@ def write_project_bag(path, arrays, **writer_kwargs):
             disturbance_hat_rad_s2=arrays['xi_hat'], effort_nm=np.clip(arrays['tau'], -5, 5),
             effort_unsaturated_nm=arrays['tau'], saturated=arrays['saturated'],
             observer_gain=arrays['gain'], lambda_hat=arrays['lambda_hat'],
-            gram_condition_number=arrays['cond'], fault=arrays['fault'], compute_time_s=1e-5,
+            gram_condition_number=arrays['cond'], fault=arrays['fault'],
+            fault_code=arrays['fault'].astype(np.uint8) * 2, compute_time_s=1e-5,
             period_error_s=2e-6, input_latency_s=3e-4),
         topics.ENERGY: sb.encode_energy(
             t, effort_squared_nm2=arrays['energy'][:, 0],

@@ -47,6 +47,7 @@ def _reference_messages(store, arrays, i):
             lambda_hat=arrays['lambda_hat'][i], gram_condition_number=arrays['cond'][i],
             effort_unsaturated_nm=arrays['tau'][i], effort_nm=np.clip(arrays['tau'][i], -5, 5),
             saturated=arrays['saturated'][i], fault=bool(arrays['fault'][i]),
+            fault_code=2 * int(arrays['fault'][i]),
             compute_time_s=1e-5, period_error_s=2e-6, input_latency_s=3e-4),
         topics.ENERGY: types['solartrack_msgs/msg/Energy'](
             header=_header(store, t), effort_squared_nm2=energy[0], mechanical_power_w=energy[1],
@@ -232,6 +233,7 @@ def _rclpy_ours(msg_module, arrays, i):
             gram_condition_number=float(arrays['cond'][i]),
             effort_unsaturated_nm=arrays['tau'][i], effort_nm=np.clip(arrays['tau'][i], -5, 5),
             saturated=arrays['saturated'][i].tolist(), fault=bool(arrays['fault'][i]),
+            fault_code=2 * int(arrays['fault'][i]),
             compute_time_s=1e-5, period_error_s=2e-6, input_latency_s=3e-4)),
         topics.ENERGY: stamped(msg_module.Energy(
             effort_squared_nm2=energy[0], mechanical_power_w=energy[1],

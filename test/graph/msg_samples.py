@@ -45,6 +45,7 @@ SAMPLES = {
         'effort_nm': [9.0, -0.3125],
         'saturated': [True, False],
         'fault': True,
+        'fault_code': 2,
         'compute_time_s': 4.2e-05,
         'period_error_s': -1.5e-05,
         'input_latency_s': 2.1e-04,

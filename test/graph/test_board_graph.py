@@ -28,6 +28,7 @@ board's clock steps on each command, so the runs are deterministic.
 import json
 import math
 import os
+import re
 
 import pytest
 
@@ -132,8 +133,9 @@ def test_a_stuck_encoder_is_detected_and_the_motors_are_stopped(run_up, tmp_path
     board_log = tmp_path / 'board-frames.log'
     stuck_at_s, check_s = 0.1, 0.3           # the fault; the bridge's encoder_check_s default
     # The reference's pose at 12:00 is (pi, 1.3177) rad; the mount starts 0.05 rad short.
+    # With the supervisor: the bridge's ERROR on /diagnostics latches its FAULT.
     run = run_up('--plant', 'board', '--controller', 'pid', '--case', 'undisturbed',
-                 '--start', '12:00', '--duration', '1.5', '--settle', '1',
+                 '--start', '12:00', '--duration', '1.5', '--settle', '1', '--supervisor',
                  '--param', 'stm32_bridge.sim_start=none',
                  '--board-arg=--initial-position-rad', f'--board-arg={math.pi - 0.05}',
                  '--board-arg=1.3177', f'--board-arg=--fault=stuck_encoder@{stuck_at_s}-2:0',
@@ -152,3 +154,12 @@ def test_a_stuck_encoder_is_detected_and_the_motors_are_stopped(run_up, tmp_path
     # period 376), never before the freeze, and within the window (+ 50 periods of slack).
     assert stuck_at_s * 1000 < first_safe <= (stuck_at_s + check_s) * 1000 + 50
     assert not any(f & 1 for f in flags[first_safe:])
+    # The supervisor took the bridge's ERROR status (published at once, not at the next 1 Hz
+    # period) for a FAULT of its own, whose cause names it, in the same period; the plant's
+    # end came later. Its log has every transition (its diagnostics, 1 Hz of sim time, may
+    # not have been sampled after the fault in a 1.5 s run).
+    faults = re.findall(r'TRACK -> FAULT at t = ([0-9.]+) s: fault: (.*)', run.log('supervisor'))
+    assert faults, run.log('supervisor')
+    t_fault, cause = float(faults[0][0]), faults[0][1]
+    assert cause.startswith('stm32_bridge: link: ') and 'count stands still' in cause, cause
+    assert abs(t_fault - first_safe / 1000.0) <= 0.01, (t_fault, first_safe)

@@ -136,18 +136,21 @@ def test_controller_answers_bad_measurements_with_the_safe_command(controller_gr
     for _ in range(20):     # good measurements: a normal command
         good = _measure(peer, pub, states, 3.0, 1.2)
     assert not good.fault and math.isfinite(good.effort_nm[1])
+    assert good.fault_code == ControllerState.FAULT_NONE
     cases = [
-        ('nan', math.nan, 1.2, None),
-        ('inf', 3.0, math.inf, None),
-        ('out of range', 3.0, 3.0, None),
-        ('stale', 3.0, 1.2, peer.node.get_clock().now().nanoseconds - 2 * 10**9),
+        ('nan', math.nan, 1.2, None, ControllerState.FAULT_NAN_MEASUREMENT),
+        ('inf', 3.0, math.inf, None, ControllerState.FAULT_NAN_MEASUREMENT),
+        ('out of range', 3.0, 3.0, None, ControllerState.FAULT_OUT_OF_RANGE),
+        ('stale', 3.0, 1.2, peer.node.get_clock().now().nanoseconds - 2 * 10**9,
+         ControllerState.FAULT_STALE_MEASUREMENT),
     ]
-    for kind, q1, q2, stamp in cases:
+    for kind, q1, q2, stamp, code in cases:
         bad = _measure(peer, pub, states, q1, q2, stamp)
         assert bad.fault, kind
+        assert bad.fault_code == code, (kind, bad.fault_code)    # the message's constants
         assert list(bad.effort_nm) == [0.0, 0.0], kind           # AadrcConfig.safe_effort_nm
         after = _measure(peer, pub, states, 3.0, 1.2)            # good data returns
-        assert not after.fault, kind
+        assert not after.fault and after.fault_code == 0, kind
     # A message that is not a JointState at all: counted, the safe command goes out.
     garbage = bytes([0, 1, 0, 0]) + b'\xff' * 9
     peer.spin_until(lambda: False, 0.2)          # the last good command is in
@@ -181,6 +184,7 @@ def test_controller_sends_the_safe_command_when_the_reference_expired(ros_env, r
         assert peer.spin_until(lambda: pub.get_subscription_count() >= 1, 60.0)
         state = _measure(peer, pub, states, 3.0, 1.2)
         assert state.fault and list(state.effort_nm) == [0.0, 0.0]
+        assert state.fault_code == ControllerState.FAULT_REFERENCE_EXPIRED
         name = 'controller: control loop'
         assert peer.spin_until(lambda: 'count reference_expired' in peer.diagnostics.get(
             name, {}), 5.0), peer.diagnostics

@@ -16,6 +16,7 @@ import sys
 import numpy as np
 import pytest
 from solartrack_ephemeris import shaping
+from solartrack_msgs.msg import ControllerState
 from solartrack_sim import wind as sw
 from solartrack_tools import supervisor as sv
 from sup_harness import synthetic_sun
@@ -29,9 +30,17 @@ def config(**overrides):
     return sv.SupervisorConfig(**dict(CFG, **overrides))
 
 
-def inputs(t_s, sun, wind=2.0, js_age=0.001, fault=False, q=(1.8, 0.6)):
+#: ControllerState's FAULT_* codes, from the generated message class (not the core's table).
+NAN, OUT_OF_RANGE, STALE, NO_MEASUREMENT, EXPIRED, NO_REFERENCE, KERNEL = (
+    ControllerState.FAULT_NAN_MEASUREMENT, ControllerState.FAULT_OUT_OF_RANGE,
+    ControllerState.FAULT_STALE_MEASUREMENT, ControllerState.FAULT_NO_MEASUREMENT,
+    ControllerState.FAULT_REFERENCE_EXPIRED, ControllerState.FAULT_NO_REFERENCE,
+    ControllerState.FAULT_KERNEL)
+
+
+def inputs(t_s, sun, wind=2.0, js_age=0.001, code=0, q=(1.8, 0.6), devices=()):
     return sv.Inputs(t_s=t_s, wind_m_s=wind, wind_age_s=0.05, joint_states_age_s=js_age,
-                     q_meas_rad=q, controller_fault=fault, sun=sun)
+                     q_meas_rad=q, controller_fault_code=code, sun=sun, device_faults=devices)
 
 
 def reference(plan, t_s, sun):
@@ -303,18 +312,56 @@ def test_stale_joint_states_fault_in_the_same_tick_and_reset_returns_to_track():
     assert_c2_and_limits(cfg, state.plan, sun, 1.3, end + 1.0)
 
 
-def test_controller_fault_is_latched_and_ignored_in_the_grace_after_reset():
-    cfg = config(controller_fault_s=0.0)
+@pytest.mark.parametrize('code, words', [(NAN, 'NaN measurement'),
+                                         (OUT_OF_RANGE, 'out of range'),
+                                         (ControllerState.FAULT_MALFORMED_MEASUREMENT,
+                                          'malformed'),
+                                         (KERNEL, 'kernel')])
+def test_a_measurement_fault_of_the_controller_latches_fault_in_its_tick(code, words):
+    cfg = config()
     sun = synthetic_sun()
     state = sv.initial_state(cfg, 0.0)
-    state, out = sv.step(cfg, state, inputs(0.0, sun, fault=True), cfg.tick_s)
-    assert out.mode == sv.FAULT and 'controller fault' in out.transitions[0].cause
-    state, reply, out = sv.request(cfg, state, ('reset',), inputs(0.1, sun, fault=True))
+    state, out = sv.step(cfg, state, inputs(0.0, sun), cfg.tick_s)
+    assert out.mode == sv.TRACK
+    # Seen between ticks (the node's watch on the controller's state): FAULT at once.
+    state, out = sv.watch(cfg, state, inputs(0.03, sun, code=code))
+    assert out.mode == sv.FAULT and out.reference is None
+    assert out.transitions[0].t_s == 0.03 and words in out.transitions[0].cause
+    # The reset is refused while the controller still reports it, accepted once it does not
+    # (its reference expired in FAULT: not a fault of the mount).
+    _, reply, _ = sv.request(cfg, state, ('reset',), inputs(0.1, sun, code=code))
+    assert not reply.accepted and words in reply.message, reply
+    state, reply, out = sv.request(cfg, state, ('reset',), inputs(0.2, sun, code=EXPIRED))
     assert reply.accepted and out.mode == sv.TRACK
-    state, out = sv.step(cfg, state, inputs(0.2, sun, fault=True), cfg.tick_s)
-    assert out.mode == sv.TRACK        # inside fault_grace_s
-    state, out = sv.step(cfg, state, inputs(1.2, sun, fault=True), cfg.tick_s)
-    assert out.mode == sv.FAULT
+    # After the reset the reference is on its way: missing or expired, never a FAULT.
+    for k, c in enumerate([NO_REFERENCE, EXPIRED, EXPIRED, 0]):
+        state, out = sv.step(cfg, state, inputs(0.3 + 0.1 * k, sun, code=c), cfg.tick_s)
+        assert out.mode == sv.TRACK, c
+
+
+def test_the_reference_faults_of_the_controller_never_latch_fault():
+    cfg = config()
+    sun = synthetic_sun()
+    state = sv.initial_state(cfg, 0.0)
+    for k in range(50):
+        state, out = sv.step(cfg, state, inputs(0.1 * k, sun, code=(NO_REFERENCE, EXPIRED)[k % 2]),
+                             cfg.tick_s)
+        assert out.mode == sv.TRACK
+
+
+def test_a_device_fault_latches_fault_until_it_clears():
+    cfg = config()
+    sun = synthetic_sun()
+    state = sv.initial_state(cfg, 0.0)
+    text = 'stm32_bridge: link: the back-EMF says a joint moves but its count stands still'
+    state, out = sv.watch(cfg, state, inputs(0.05, sun, devices=(text,)))
+    assert out.mode == sv.FAULT and out.transitions[0].cause == f'fault: {text}'
+    _, reply, _ = sv.request(cfg, state, ('reset',), inputs(0.2, sun, devices=(text,)))
+    assert not reply.accepted and 'still reported' in reply.message and text in reply.message
+    state, out = sv.step(cfg, state, inputs(0.3, sun), cfg.tick_s)
+    assert out.mode == sv.FAULT          # latched although the bridge's status is clear
+    state, reply, out = sv.request(cfg, state, ('reset',), inputs(0.4, sun))
+    assert reply.accepted and out.mode == sv.TRACK
 
 
 def test_operator_stop_and_night_stow():
@@ -331,19 +378,20 @@ def test_operator_stop_and_night_stow():
     assert reply.accepted and out.mode == sv.FAULT and out.reference is None
 
 
-def test_a_controller_fault_must_last_controller_fault_s():
-    cfg = config(controller_fault_s=0.25)
+def test_a_stale_measurement_fault_must_last_controller_stale_s():
+    cfg = config(controller_stale_s=0.25)
     sun = synthetic_sun()
     state = sv.initial_state(cfg, 0.0)
-    # Flag set at 0.0 and 0.1, clear at 0.2: no FAULT; set again from 0.3: FAULT at 0.6
-    # (0.25 s after 0.3, on the 0.1 s ticks), not earlier.
-    flags = [True, True, False, True, True, True, True, True]
+    # Stale at 0.0 and 0.1, good at 0.2: no FAULT; stale (or none) again from 0.3: FAULT at
+    # 0.6 (0.25 s after 0.3, on the 0.1 s ticks), not earlier. No measurement at all (the
+    # controller's watchdog) counts as stale.
+    codes = [STALE, STALE, 0, STALE, NO_MEASUREMENT, STALE, NO_MEASUREMENT, STALE]
     modes = []
-    for k, flag in enumerate(flags):
-        state, out = sv.step(cfg, state, inputs(k * 0.1, sun, fault=flag), cfg.tick_s)
+    for k, code in enumerate(codes):
+        state, out = sv.step(cfg, state, inputs(k * 0.1, sun, code=code), cfg.tick_s)
         modes.append(out.mode)
     assert modes == [sv.TRACK] * 6 + [sv.FAULT] * 2
-    assert 'for 0.300 s' in state.fault_cause
+    assert 'for 0.300 s' in state.fault_cause and 'stale' in state.fault_cause
 
 
 def test_track_holds_before_the_sun_reference_leaves_the_cable_wrap():

@@ -25,11 +25,16 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 RATE = 0.2                 # the scenario's bridge rate and acceleration limits
 DT = 1e-3
-#: Tracking band after a return to TRACK (the aadrc's settled error on the disturbed plant
-#: from a cold start at 12:00 is about 1.2 deg in azimuth and decays slowly: its slow pole,
-#: docs/control.md 4.1). [deg]
-BAND_DEG = 1.5
-SETTLE_AFTER_S = 1.0
+#: Tracking band after a return to TRACK: the paper's 0.5 deg, SETTLE_AFTER_S after the
+#: bridge ended (the LADRC on the undisturbed plant, scenario.py; measured 0.19-0.44 deg). [deg]
+BAND_DEG = 0.5
+SETTLE_AFTER_S = 3.0
+#: The scripted day's window: the last reset's bridge back from where the mount fell in
+#: FAULT, and a few seconds of tracking after it. [s]
+DAY_S = 46.0
+#: The controller's fault state to the supervisor's FAULT, wall clock: delivery, the
+#: supervisor's 10 ms callback batches, and a loaded 2-core test machine. [s]
+WALL_LAG_S = 0.1
 
 
 def modes_of(bag):
@@ -140,8 +145,8 @@ def check_recovery(states, modes, t0_ns, until_s):
 
 
 def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
-    phases = [(3.0, 1.0), (17.0, 2.0), (2.0, 30.0)]
-    duration_s = 26.0
+    phases = [(3.0, 1.0), (17.0, 2.0), (2.0, 50.0)]
+    duration_s = DAY_S
     speeds = sc.gust_series(phases)
     bag = str(tmp_path / 'bag')
     process = sc.start_graph(ros_env, bag, 'lockstep', duration_s)
@@ -149,12 +154,12 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
     events = [
         (3.0, 'manual_while_stowed', sc.after_mode('STOW', 1, lambda op: op.call(
             'set_mode', sc.set_mode('MANUAL')))),
-        (12.0, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
+        (13.5, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
             'goto', sc.goto(3.0, 1.1)))),
-        (14.5, 'jog', lambda op: op.call('goto', sc.jog((0.03, 0.02), 1.0))),
-        (17.0, 'track', lambda op: op.call('set_mode', sc.set_mode('TRACK'))),
-        (22.0, 'controller_fault', sc.controller_fault_and_reset),
-        (24.0, 'stall', sc.stall_and_reset(process, 'solartrack_sim.nodes.plant', 2.6)),
+        (16.0, 'jog', lambda op: op.call('goto', sc.jog((0.03, 0.02), 1.0))),
+        (18.5, 'track', lambda op: op.call('set_mode', sc.set_mode('TRACK'))),
+        (25.5, 'stall', sc.stall_and_reset(process, 'solartrack_sim.nodes.plant', 2.6)),
+        (32.0, 'controller_fault', sc.controller_fault_and_reset),
     ]
     try:
         done = sc.play(operator, process, events, speeds, duration_s)
@@ -175,41 +180,41 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
     names = [m.mode_name for m in modes]
     assert names == ['TRACK', 'STOW', 'TRACK', 'MANUAL', 'MANUAL', 'TRACK', 'FAULT', 'TRACK',
                      'FAULT', 'TRACK'], [(m.mode_name, m.cause) for m in modes]
+    stall_fault, controller_fault = modes[6], modes[8]
     expected = sc.expected_wind_events(speeds, sc.SUPERVISOR['supervisor.tick_s'])
     assert [e[0] for e in expected[:2]] == ['STOW', 'TRACK']
     got = [round(stamp_s(m, t0_ns), 3) for m in modes[1:3]]
     for t_got, (name, t_expected) in zip(got, expected[:2]):
         assert abs(t_got - t_expected) <= 0.1, (name, t_expected, t_got)
     assert 'gust' in modes[1].cause and modes[2].cause.startswith('wind released')
-    assert 'controller fault' in modes[6].fault_cause
-    assert 'stale /joint_states' in modes[8].fault_cause
+    assert 'stale /joint_states' in stall_fault.fault_cause
+    assert 'out of range' in controller_fault.fault_cause, controller_fault.fault_cause
     states = states_of(bag)
     worst = check_reference(states, t0_ns)
     late = check_safe_in_fault(states, modes, t0_ns)
     assert len(late) == 2 and max(late) <= 1, late
-    # The controller's first faulty state to the FAULT transition: controller_fault_s
-    # (0.5 s), plus the supervisor taking the states as they come, behind a lockstep graph
-    # that does not wait for it (measured 0-0.21 s of sim time); the controller's own fault
-    # gave the safe command from that state on, and FAULT keeps it.
+    # The controller's first faulty state (its measurement out of the narrowed range) to the
+    # FAULT transition: the supervisor latches it the moment it takes that state. On the
+    # wall clock that is the middleware's delivery and the supervisor's 10 ms batches; in
+    # sim time the lockstep graph does not wait for the supervisor, so it may be further.
     t = (states['t_ns'] - t0_ns) / 1e9
-    first = np.flatnonzero(states['fault'] & (t > 21.5))[0]
-    lag = stamp_s(modes[6], t0_ns) - t[first]
-    assert 0.48 <= lag <= 0.5 + 0.3, lag
-    until = np.flatnonzero(t >= stamp_s(modes[7], t0_ns))[0]
+    first = np.flatnonzero(states['fault'] & (t > 31.5))[0]
+    lag_wall = (controller_fault.publish_ns - states['publish_ns'][first]) / 1e9
+    lag_sim = stamp_s(controller_fault, t0_ns) - t[first]
+    assert lag_wall <= WALL_LAG_S, (lag_wall, lag_sim)
+    until = np.flatnonzero(t >= stamp_s(modes[9], t0_ns))[0]
     assert np.all(states['effort'][first:until] == 0.0)
-    # The wind release and the operator's TRACK: the error back in the band. After a
-    # reset the bridge from where the mount fell (zero torque in FAULT) lasts longer than
-    # this run; there the bridge's end on the sun is checked.
+    # After every return to TRACK (the wind release, the operator's TRACK, both resets)
+    # the error is back in the band once the bridge ended.
     recovery = check_recovery(states, modes, t0_ns, duration_s)
-    assert len(recovery) == 2, recovery
-    for m in (modes[7], modes[9]):
-        assert m.bridge_end_s > t0_ns / 1e9
+    assert len(recovery) == 4, recovery
     log = open(bag + '.run/logs/supervisor.log').read()
     for m in modes[1:]:
         assert m.cause in log
     print(f'ticks from FAULT to the safe command {late}; '
           f'wind expected {[(n, round(x, 3)) for n, x in expected[:2]]}, got {got}; '
-          f'fault lag {lag:.3f} s; reference max |d1|, |d2|, |d3| / dt^k {worst.round(4)}; '
+          f'fault lag {lag_wall * 1e3:.1f} ms wall, {lag_sim * 1e3:.1f} ms sim; '
+          f'reference max |d1|, |d2|, |d3| / dt^k {worst.round(4)}; '
           f'recovery (bridge end s, max error deg) {recovery}')
 
 
@@ -217,7 +222,7 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
 def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
     """The same scenario on the wall clock, shortened: no transition missed."""
     phases = [(3.0, 1.0), (17.0, 2.0), (2.0, 30.0)]
-    duration_s = 14.0
+    duration_s = 21.0
     speeds = sc.gust_series(phases)
     bag = str(tmp_path / 'bag')
     process = sc.start_graph(ros_env, bag, 'realtime', duration_s)
@@ -230,6 +235,8 @@ def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
         (10.0, 'track', lambda op: op.call('set_mode', sc.set_mode('TRACK'))),
         (12.5, 'stop', lambda op: op.call('set_mode', sc.set_mode('FAULT'))),
         (13.0, 'reset', lambda op: op.call('reset', sc.Trigger.Request())),
+        (15.0, 'stall', sc.stall_and_reset(process, 'solartrack_sim.nodes.plant', 1.2)),
+        (18.0, 'controller_fault', sc.controller_fault_and_reset),
     ]
     try:
         done = sc.play(operator, process, events, speeds, duration_s)
@@ -243,10 +250,15 @@ def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
     for name in ('goto', 'track', 'stop'):
         assert replies[name].accepted, (name, replies[name])
     assert replies['reset'].success, replies['reset']
+    assert replies['stall'].success, replies['stall']
+    assert replies['controller_fault'][2].success, replies['controller_fault']
     modes = [m for m in modes_of(bag) if stamp_s(m, t0_ns) < duration_s - 0.3]
     names = [m.mode_name for m in modes]
-    assert names == ['TRACK', 'STOW', 'TRACK', 'MANUAL', 'TRACK', 'FAULT', 'TRACK'], [
-        (m.mode_name, m.cause) for m in modes]
+    assert names == ['TRACK', 'STOW', 'TRACK', 'MANUAL', 'TRACK', 'FAULT', 'TRACK', 'FAULT',
+                     'TRACK', 'FAULT', 'TRACK'], [(m.mode_name, m.cause) for m in modes]
+    assert 'operator stop' in modes[5].fault_cause
+    assert 'stale' in modes[7].fault_cause, modes[7].fault_cause
+    assert 'out of range' in modes[9].fault_cause, modes[9].fault_cause
     expected = sc.expected_wind_events(speeds, sc.SUPERVISOR['supervisor.tick_s'])
     got = [round(stamp_s(m, t0_ns), 3) for m in modes[1:3]]
     # On the wall clock the supervisor's ticks fall where its timer fires: within a tick
@@ -255,5 +267,11 @@ def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
         assert abs(t_got - t_expected) <= 0.1, (name, t_expected, t_got)
     states = states_of(bag)
     late = check_safe_in_fault(states, modes, t0_ns)
-    print(f'realtime: wind expected {[(n, round(x, 3)) for n, x in expected[:2]]}, got {got};'
-          f' ticks from FAULT to the safe command {late}')
+    assert len(late) == 3 and max(late) <= 1, late
+    t = (states['t_ns'] - t0_ns) / 1e9
+    first = np.flatnonzero(states['fault'] & (t > 17.5))[0]
+    lag_wall = (modes[9].publish_ns - states['publish_ns'][first]) / 1e9
+    assert lag_wall <= WALL_LAG_S, lag_wall
+    print(f'realtime: controller fault to FAULT {lag_wall * 1e3:.1f} ms; wind expected '
+          f'{[(n, round(x, 3)) for n, x in expected[:2]]}, got {got}; '
+          f'ticks from FAULT to the safe command {late}')

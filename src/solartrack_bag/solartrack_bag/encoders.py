@@ -163,7 +163,7 @@ def encode_controller_state(stamp_ns, *, controller, q_ref_rad, q_meas_rad,
                             effort_unsaturated_nm, saturated, observer_gain=None,
                             lambda_hat=None, gram_condition_number=np.nan,
                             compute_time_s=np.nan, period_error_s=np.nan, input_latency_s=np.nan,
-                            fault=False, frame_id='', registry=None):
+                            fault=False, fault_code=0, frame_id='', registry=None):
     """
     Encode ``solartrack_msgs/msg/ControllerState`` messages.
 
@@ -191,6 +191,9 @@ def encode_controller_state(stamp_ns, *, controller, q_ref_rad, q_meas_rad,
         Shape (N,) or one value.
     fault : bool or array_like of bool
         The step produced the safe command, shape (N,) or one value.
+    fault_code : int or array_like of int
+        Why (the message's FAULT_* constants; 0, FAULT_NONE, without a fault), shape (N,) or
+        one value.
     compute_time_s : float or array_like
         Wall time of each step, shape (N,) or one value. [s]
     period_error_s : float or array_like
@@ -222,7 +225,7 @@ def encode_controller_state(stamp_ns, *, controller, q_ref_rad, q_meas_rad,
         'lambda_hat': (lambda_hat, (lambda_width,)),
         'gram_condition_number': (gram_condition_number, ()),
         'effort_unsaturated_nm': (effort_unsaturated_nm, (2,)), 'effort_nm': (effort_nm, (2,)),
-        'saturated': (saturated, (2,)), 'fault': (fault, ()),
+        'saturated': (saturated, (2,)), 'fault': (fault, ()), 'fault_code': (fault_code, ()),
         'compute_time_s': (compute_time_s, ()), 'period_error_s': (period_error_s, ()),
         'input_latency_s': (input_latency_s, ())})
     per_message.update(varying)

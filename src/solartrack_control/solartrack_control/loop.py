@@ -28,6 +28,39 @@ OUT_OF_RANGE = 'out_of_range_measurement'
 STALE_MEASUREMENT = 'stale_measurement'
 NO_REFERENCE = 'no_reference'
 REFERENCE_EXPIRED = 'reference_expired'
+# Problems the controller node reports outside step() (its reader and its watchdog).
+NO_MEASUREMENT = 'no_measurement'
+MALFORMED_MEASUREMENT = 'malformed_measurement'
+BAD_JOINT_NAMES = 'bad_joint_names'
+
+#: ControllerState.fault_code of each problem (the message's FAULT_* constants; a fault the
+#: kernel raised on its own, with no problem named, is FAULT_KERNEL).
+FAULT_NONE = 0
+FAULT_KERNEL = 8
+FAULT_CODES = {NAN_MEASUREMENT: 1, OUT_OF_RANGE: 2, STALE_MEASUREMENT: 3, NO_MEASUREMENT: 4,
+               MALFORMED_MEASUREMENT: 5, BAD_JOINT_NAMES: 5, NO_REFERENCE: 6,
+               REFERENCE_EXPIRED: 7}
+
+
+def fault_code(problem, fault):
+    """
+    Return the ControllerState.fault_code of a tick.
+
+    Parameters
+    ----------
+    problem : str or None
+        The problem the tick reported (step()'s return, or the node's own).
+    fault : bool
+        Whether the tick sent the safe command (the output's fault flag).
+
+    """
+    if problem is not None:
+        return FAULT_CODES[problem]
+    return FAULT_KERNEL if fault else FAULT_NONE
+
+
+#: Default restart_after_ns of ControlLoop: 100 periods of the 1 kHz loop. [ns]
+RESTART_AFTER_NS = 100_000_000
 
 #: Default position limits of the joints (a wide sanity range, not the mount's soft limits):
 #: the unwrapped azimuth within four turns, the elevation within [-pi/2, pi/2] plus margin.
@@ -46,6 +79,15 @@ class ControlLoop:
         Accepted range of each measured joint angle. [rad]
     stale_after_ns : int
         A measurement older than this (current time minus stamp) is stale. [ns]
+    restart_after_ns : int
+        A good tick more than this after the last good one (faulty ticks between, or none)
+        restarts the controller state from the measurement, as at the start (bumpless:
+        ``init_state``). The kernels hold their state through a fault; held over a long one
+        (the mount moving under the safe command, e.g. a supervisor FAULT) it no longer
+        describes the mount (measured in the supervisor's scripted day, docs/operations.md:
+        the LADRC recovered into 0.5 deg 3 s after the bridge back with the restart, and was
+        still 0.8 deg off 2.5 s after it without). Short gaps (one bad sample, a stall of the
+        machine) keep the state. [ns]
 
     Attributes
     ----------
@@ -58,7 +100,8 @@ class ControlLoop:
 
     """
 
-    def __init__(self, config, limits_rad=DEFAULT_LIMITS_RAD, stale_after_ns=10_000_000):
+    def __init__(self, config, limits_rad=DEFAULT_LIMITS_RAD, stale_after_ns=10_000_000,
+                 restart_after_ns=RESTART_AFTER_NS):
         self.spec = spec_for(config)
         self.config = config
         self.params = config.params()
@@ -68,6 +111,12 @@ class ControlLoop:
         self.stale_after_ns = int(stale_after_ns)
         if self.stale_after_ns <= 0:
             raise ConfigError(f'stale_after_ns={stale_after_ns!r} must be positive')
+        self.restart_after_ns = int(restart_after_ns)
+        if self.restart_after_ns <= 0:
+            raise ConfigError(f'restart_after_ns={restart_after_ns!r} must be positive')
+        #: Stamp of the last good tick (None before the first); restarts counted.
+        self.last_good_ns = None
+        self.restarts = 0
         self.follower = trajectory.ReferenceFollower()
         self.ref = self.follower.out
         self.state = None
@@ -163,6 +212,12 @@ class ControlLoop:
                 self.write_safe()
                 return problem
             self.state = self.spec.init_state(self.config, (q1, q2))
+        elif problem is None and self.last_good_ns is not None \
+                and t_ns - self.last_good_ns > self.restart_after_ns:
+            self.state = self.spec.init_state(self.config, (q1, q2))
+            self.restarts += 1
+        if problem is None:
+            self.last_good_ns = t_ns
         inputs = self.inputs
         if problem is None:
             inputs[0] = q1

@@ -1,4 +1,18 @@
 # One step of a tracking controller (adaptive ADRC, ASSC, LADRC or PID).
+
+# fault_code: why a step sent the safe command. The supervisor latches FAULT at once on the
+# measurement's own faults (NaN, out of range, malformed, a kernel refusal), judges staleness
+# by its own /joint_states timeout, and ignores the reference's (its FAULT expires the
+# reference; docs/operations.md).
+uint8 FAULT_NONE = 0
+uint8 FAULT_NAN_MEASUREMENT = 1        # a measured angle is NaN or infinite
+uint8 FAULT_OUT_OF_RANGE = 2           # a measured angle is outside the accepted range
+uint8 FAULT_STALE_MEASUREMENT = 3      # the measurement is older than the staleness bound
+uint8 FAULT_NO_MEASUREMENT = 4         # no /joint_states within the bound (realtime watchdog)
+uint8 FAULT_MALFORMED_MEASUREMENT = 5  # /joint_states undecodable or with unexpected joints
+uint8 FAULT_NO_REFERENCE = 6           # no reference trajectory (or a bad stamp)
+uint8 FAULT_REFERENCE_EXPIRED = 7      # the reference trajectory ended before the stamp
+uint8 FAULT_KERNEL = 8                 # the kernel refused the step (e.g. a bad dt)
 #
 # State ordering x = [q1, q2, q1dot, q2dot] (positions first, as Eq. (5) of the paper).
 # Matrices are flattened row-major.
@@ -30,6 +44,7 @@ float64[2] effort_unsaturated_nm # control law output before saturation [N m]
 float64[2] effort_nm             # command sent (after saturation), also fed to the observer [N m]
 bool[2] saturated                # effort_nm != effort_unsaturated_nm
 bool fault                       # this step produced the safe command (bad measurement or dt)
+uint8 fault_code                 # why (FAULT_* below; FAULT_NONE when fault is false)
 
 # Timing of this step in the live graph (NaN offline): wall time from the start of the step to
 # the command handed to the middleware; the interval between the starts of this and the

@@ -76,6 +76,17 @@ class Diagnostics:
                 values=[KeyValue(key=str(k), value=_text(v)) for k, v in values.items()]))
         return out
 
+    def publish_on_errors(self, problems):
+        """
+        Publish at once whenever a problem of ERROR level becomes present.
+
+        As diagnostic_updater's ``force_update``, not only at the next period: a supervisor
+        that latches FAULT on a device's ERROR then sees it within the middleware's delivery
+        instead of up to ``period_s`` later. A problem that stays present does not publish
+        again; one that was cleared and comes back does.
+        """
+        problems.on_error = self.publish
+
     def publish(self):
         """Publish one DiagnosticArray now."""
         array = DiagnosticArray(status=self.statuses())
@@ -103,6 +114,8 @@ class Problems:
         self.counts = {}
         self.last = {}
         self.active = set()
+        #: Called (no arguments) when a problem of ERROR level becomes present.
+        self.on_error = None
 
     def report(self, kind, message, level=WARN):
         """
@@ -119,8 +132,12 @@ class Problems:
 
         """
         self.counts[kind] = self.counts.get(kind, 0) + 1
+        new_error = level >= ERROR and (kind not in self.active
+                                        or self.last[kind][0] < ERROR)
         self.last[kind] = (level, message)
         self.active.add(kind)
+        if new_error and self.on_error is not None:
+            self.on_error()
         # Throttled per kind (rclpy's throttle is per call site: one kind would hide another).
         now = time.monotonic()
         if now - self._logged.get(kind, -math.inf) >= self.throttle_s:

@@ -106,13 +106,13 @@ class SupervisorConfig:
         controller has the new reference before it differs from the old one. [s]
     joint_states_timeout_s : float
         No ``/joint_states`` for this long latches FAULT. [s]
-    fault_grace_s : float
-        After a reset, controller faults are ignored this long (the new reference on its
-        way). [s]
-    controller_fault_s : float
-        The controller's fault flag latches FAULT once it has been seen set this long
-        without a clear sample between (0: at once). A realtime controller flags a single
-        late measurement (a stall of the machine); that is not a fault of the mount. [s]
+    controller_stale_s : float
+        The controller's stale-measurement faults (FAULT_STALE_MEASUREMENT,
+        FAULT_NO_MEASUREMENT) latch FAULT once seen this long without a good state between.
+        A realtime controller flags a single late measurement (a stall of the machine);
+        that is not a fault of the mount. Its measurement faults (NaN, out of range,
+        malformed, a kernel refusal) latch FAULT at once, its reference faults never (the
+        supervisor's own FAULT expires the reference). [s]
     limit_lookahead_s : float
         TRACK holds when the sun reference will leave the soft limits within this time. [s]
 
@@ -138,8 +138,7 @@ class SupervisorConfig:
     knot_step_s: float = 0.1
     lead_s: float = 0.5
     joint_states_timeout_s: float = 0.5
-    fault_grace_s: float = 1.0
-    controller_fault_s: float = 0.5
+    controller_stale_s: float = 0.5
     limit_lookahead_s: float = 30.0
 
     def __post_init__(self):
@@ -185,8 +184,7 @@ class SupervisorConfig:
         put('joint_states_timeout_s', _number('joint_states_timeout_s',
                                               self.joint_states_timeout_s, 0.0, 60.0,
                                               low_open=True))
-        put('fault_grace_s', _number('fault_grace_s', self.fault_grace_s, 0.0, 60.0))
-        put('controller_fault_s', _number('controller_fault_s', self.controller_fault_s, 0.0,
+        put('controller_stale_s', _number('controller_stale_s', self.controller_stale_s, 0.0,
                                           60.0))
         put('limit_lookahead_s', _number('limit_lookahead_s', self.limit_lookahead_s, 0.0,
                                          3600.0))
@@ -224,10 +222,14 @@ class Inputs(NamedTuple):
         Age of the latest ``/joint_states`` (NaN: none yet, not a fault). [s]
     q_meas_rad : tuple
         The latest measured joint angles. [rad]
-    controller_fault : bool
-        The controller's fault flag of its latest state.
+    controller_fault_code : int
+        The fault code of the controller's latest state (ControllerState.FAULT_*; 0 when
+        its fault flag is clear).
     sun : solartrack_ephemeris.shaping.SunReference or None
         The sun reference.
+    device_faults : tuple of str
+        Faults the plant or the hardware bridge reports (their ERROR diagnostics), one text
+        each; empty when there is none.
 
     """
 
@@ -236,8 +238,17 @@ class Inputs(NamedTuple):
     wind_age_s: float = math.nan
     joint_states_age_s: float = math.nan
     q_meas_rad: tuple = (math.nan, math.nan)
-    controller_fault: bool = False
+    controller_fault_code: int = 0
     sun: object = None
+    device_faults: tuple = ()
+
+
+#: ControllerState.FAULT_* codes by what the supervisor does with them: measurement faults
+#: latch FAULT at once; stale ones after controller_stale_s; the reference's never.
+CONTROLLER_MEASUREMENT_FAULTS = {1: 'NaN measurement', 2: 'measurement out of range',
+                                 5: 'malformed measurement', 8: 'the kernel refused the step'}
+CONTROLLER_STALE_FAULTS = {3: 'stale measurement', 4: 'no measurement'}
+CONTROLLER_REFERENCE_FAULTS = {6: 'no reference', 7: 'reference expired'}
 
 
 class Transition(NamedTuple):
@@ -284,8 +295,7 @@ class State:
     calm_s: float = 0.0
     night: bool = False
     fault_cause: str = ''
-    grace_until_s: float = -math.inf
-    controller_fault_since_s: float = math.nan
+    controller_stale_since_s: float = math.nan
     transitions: int = 0
     last_cause: str = 'start'
     gust_m_s: float = math.nan
@@ -551,7 +561,13 @@ def watch(config, state, inputs):
 
 
 def _faults(config, state, inputs):
-    """Latch a fault seen in the inputs (stale /joint_states, the controller's flag)."""
+    """
+    Latch a fault seen in the inputs.
+
+    Stale /joint_states (older than ``joint_states_timeout_s``), a fault the plant or the
+    bridge reports, the controller's measurement faults at once, its stale-measurement
+    faults once they lasted ``controller_stale_s``; not its reference faults.
+    """
     if state.fault_cause:
         return state
     age = inputs.joint_states_age_s
@@ -559,16 +575,23 @@ def _faults(config, state, inputs):
         return dataclasses.replace(state, fault_cause=(
             f'stale /joint_states: none for {age:.3f} s (timeout '
             f'{config.joint_states_timeout_s:g} s)'))
-    if not (inputs.controller_fault and inputs.t_s >= state.grace_until_s):
-        if math.isnan(state.controller_fault_since_s):
+    if inputs.device_faults:
+        return dataclasses.replace(state, fault_cause='; '.join(inputs.device_faults))
+    code = int(inputs.controller_fault_code)
+    if code in CONTROLLER_MEASUREMENT_FAULTS:
+        return dataclasses.replace(state, controller_stale_since_s=math.nan, fault_cause=(
+            f'controller fault: {CONTROLLER_MEASUREMENT_FAULTS[code]} (code {code})'))
+    if code not in CONTROLLER_STALE_FAULTS:
+        if math.isnan(state.controller_stale_since_s):
             return state
-        return dataclasses.replace(state, controller_fault_since_s=math.nan)
-    since = state.controller_fault_since_s
+        return dataclasses.replace(state, controller_stale_since_s=math.nan)
+    since = state.controller_stale_since_s
     since = inputs.t_s if math.isnan(since) else since
-    if inputs.t_s - since >= config.controller_fault_s - 1e-9:
-        return dataclasses.replace(state, controller_fault_since_s=math.nan, fault_cause=(
-            f'controller fault flag set for {inputs.t_s - since:.3f} s'))
-    return dataclasses.replace(state, controller_fault_since_s=since)
+    if inputs.t_s - since >= config.controller_stale_s - 1e-9:
+        return dataclasses.replace(state, controller_stale_since_s=math.nan, fault_cause=(
+            f'controller fault: measurements stale for {inputs.t_s - since:.3f} s (last: '
+            f'{CONTROLLER_STALE_FAULTS[code]}, code {code})'))
+    return dataclasses.replace(state, controller_stale_since_s=since)
 
 
 def _finish(config, state, inputs, changes):
@@ -647,8 +670,15 @@ def _reset(config, state, inputs):
     age = inputs.joint_states_age_s
     if not age <= config.joint_states_timeout_s:
         return state, Reply(False, f'refused: /joint_states still stale (age {age:.3f} s)'), ()
+    if inputs.device_faults:
+        return state, Reply(False, 'refused: still reported: '
+                            + '; '.join(inputs.device_faults)), ()
+    code = int(inputs.controller_fault_code)
+    if code in CONTROLLER_MEASUREMENT_FAULTS:
+        return state, Reply(False, f'refused: the controller still reports '
+                            f'{CONTROLLER_MEASUREMENT_FAULTS[code]} (code {code})'), ()
     cleared = dataclasses.replace(state, fault_cause='', requested=TRACK,
-                                  grace_until_s=inputs.t_s + config.fault_grace_s)
+                                  controller_stale_since_s=math.nan)
     new, changes = _resolve(config, cleared, inputs, 'operator: reset')
     if not changes:
         return state, Reply(False, 'refused: no reference can be built from the measured '

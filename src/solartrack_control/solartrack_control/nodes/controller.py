@@ -25,7 +25,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics, wire
 from solartrack_control import CONTROLLERS, layout
-from solartrack_control.loop import ControlLoop, DEFAULT_LIMITS_RAD
+from solartrack_control.loop import ControlLoop, DEFAULT_LIMITS_RAD, fault_code, RESTART_AFTER_NS
 from solartrack_control.nodes.messages import CommandWriter, MeasurementReader, StateWriter
 from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import ControllerState
@@ -43,6 +43,10 @@ COMMON = [
           read_only=True, choices=('measurement', 'timer')),
     Param('stale_after_s', 0.05, 'A measurement older than this, or none for this long, '
           'gives the safe command. [s]', low=1e-4, high=60.0),
+    Param('restart_after_s', RESTART_AFTER_NS / 1e9, 'A good measurement this long after the '
+          'last good one (faults between, e.g. a supervisor FAULT) restarts the controller '
+          'state from it, as at the start (docs/graph.md, "Bad input"). [s]', low=1e-3,
+          high=3600.0),
     Param('position_min_rad', [lo for lo, _ in DEFAULT_LIMITS_RAD],
           'Lowest accepted measured angle per joint (azimuth, elevation). [rad]'),
     Param('position_max_rad', [hi for _, hi in DEFAULT_LIMITS_RAD],
@@ -72,7 +76,8 @@ class ControllerNode(Node):
         self.values = declare(self, self.params)
         config = build_dataclass(self.spec.config_class, self.defaults, self.values, algorithm)
         self.loop = ControlLoop(config, self._limits(self.values),
-                                int(self.values['stale_after_s'] * 1e9))
+                                int(self.values['stale_after_s'] * 1e9),
+                                int(self.values['restart_after_s'] * 1e9))
         self.dt_s = config.dt_s
         self.dt_ns = int(round(config.dt_s * 1e9))
         self.stats = TickStats(self.dt_ns)
@@ -153,6 +158,7 @@ class ControllerNode(Node):
             self.loop.set_config(config)
             self.loop.limits = self._limits(values)
             self.loop.stale_after_ns = int(values['stale_after_s'] * 1e9)
+            self.loop.restart_after_ns = int(values['restart_after_s'] * 1e9)
         except ValueError as error:
             return ' '.join(str(error).split())
         self.values = values
@@ -236,7 +242,7 @@ class ControllerNode(Node):
                                  f'{(now - self.last_measurement_ns) / 1e9:.3f} s: safe command')
             self.loop.write_safe()
             self.publish(time.perf_counter_ns(), now, float('nan'), float('nan'), None,
-                         tick=False)
+                         tick=False, problem='no_measurement')
 
     # ------------------------------------------------------------------ the tick
     def now_ns(self):
@@ -246,7 +252,12 @@ class ControllerNode(Node):
     def tick(self, start_ns, t_ns, q1, q2, reported=None):
         """Step the loop on one measurement and publish command and state."""
         now = self.now_ns() if self.realtime else None
+        last_good_ns, restarts = self.loop.last_good_ns, self.loop.restarts
         problem = self.loop.step(t_ns, q1, q2, self.dt_s, now)
+        if self.loop.restarts != restarts:
+            self.get_logger().info(
+                f'good measurements again {(t_ns - last_good_ns) / 1e9:.3f} s after the last '
+                'good one: controller state restarted from the measurement')
         if reported is not None:
             pass                    # already counted as what it was (malformed, bad names)
         elif problem is None:
@@ -258,10 +269,10 @@ class ControllerNode(Node):
         else:
             self.problems.report(problem, f'{problem.replace("_", " ")} at stamp {t_ns}: '
                                  'safe command')
-        self.publish(start_ns, t_ns, q1, q2, now)
+        self.publish(start_ns, t_ns, q1, q2, now, problem=reported or problem)
 
-    def publish(self, start_ns, t_ns, q1, q2, now, tick=True):
-        """Publish the command, then the state with this tick's timing."""
+    def publish(self, start_ns, t_ns, q1, q2, now, tick=True, problem=None):
+        """Publish the command, then the state with this tick's timing and fault code."""
         out = self.loop.out
         self.delayed += qos.publish_waiting(self.pub_cmd, self.commands.encode(
             out[layout.OUT_EFFORT], out[layout.OUT_EFFORT + 1]))
@@ -275,7 +286,8 @@ class ControllerNode(Node):
         self.delayed += qos.publish_waiting(self.pub_state, self.states.encode(
             t_ns, q1, q2, self.loop.ref, out, (done_ns - start_ns) / 1e9,
             float('nan') if period is None else (period - self.dt_ns) / 1e9,
-            float('nan') if latency is None else latency / 1e9))
+            float('nan') if latency is None else latency / 1e9,
+            fault_code(problem, out[layout.OUT_FAULT] > 0.5)))
 
     # ------------------------------------------------------------------ diagnostics
     def loop_status(self):
@@ -287,6 +299,7 @@ class ControllerNode(Node):
         values.update({'algorithm': self.spec.name, 'trigger': self.trigger,
                        'reference': trajectory.STATUS_NAMES[self.loop.ref_status],
                        'fault': bool(self.loop.out[layout.OUT_FAULT] > 0.5),
+                       'restarts after a fault': self.loop.restarts,
                        'publications delayed by a full reader': self.delayed})
         return level, message, values
 

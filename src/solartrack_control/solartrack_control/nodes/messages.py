@@ -80,12 +80,17 @@ class StateWriter:
         self._gain, self._lam = w('observer_gain'), w('lambda_hat')
         self._cond, self._unsat, self._effort = w('gram_condition_number'), w(
             'effort_unsaturated_nm'), w('effort_nm')
-        self._sat, self._fault = w('saturated'), w('fault')
+        self._sat, self._fault, self._code = w('saturated'), w('fault'), w('fault_code')
         self._compute, self._period, self._latency = w('compute_time_s'), w(
             'period_error_s'), w('input_latency_s')
 
-    def encode(self, t_ns, q1, q2, ref, out, compute_s, period_error_s, latency_s):
-        """Return the serialized state of one step (``out``: the layout's output vector)."""
+    def encode(self, t_ns, q1, q2, ref, out, compute_s, period_error_s, latency_s,
+               fault_code=0):
+        """
+        Return the serialized state of one step (``out``: the layout's output vector).
+
+        ``fault_code`` is the message's FAULT_* of the step (solartrack_control.loop.fault_code).
+        """
         self._stamp(t_ns)
         self._q_ref(ref[0], ref[1])
         self._q_meas(q1, q2)
@@ -105,6 +110,7 @@ class StateWriter:
         s = layout.OUT_SATURATED
         self._sat(out[s] > 0.5, out[s + 1] > 0.5)
         self._fault(out[layout.OUT_FAULT] > 0.5)
+        self._code(fault_code)
         self._compute(compute_s)
         self._period(period_error_s)
         self._latency(latency_s)

@@ -136,6 +136,7 @@ class PlantNode(Node):
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.start_timer = self.create_timer(0.02, self.try_start, clock=self.wall)
         self.diag = diagnostics.Diagnostics(self)
+        self.diag.publish_on_errors(self.problems)
         self.diag.add('plant', self.status)
         self.get_logger().info(f'{v["case"]} plant, {v["sensor"]} sensor, {v["mode"]}; '
                                'waiting for the reference trajectory')

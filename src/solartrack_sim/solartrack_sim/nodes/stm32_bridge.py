@@ -215,6 +215,7 @@ class Stm32BridgeNode(Node):
         # Publication state.
         self.started = False
         self.t_origin_ns = None
+        self.window_origin_ns = None             # the first reference's start (the window's)
         self.board_start_ns = None
         self.last_board_ns = None
         self.last_t_ns = None                    # stamp of the last published sample
@@ -235,6 +236,7 @@ class Stm32BridgeNode(Node):
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.05, self.housekeeping, clock=self.wall)
         self.diag = diagnostics.Diagnostics(self)
+        self.diag.publish_on_errors(self.problems)
         self.diag.add('link', self.link_status)
         self.diag.add('board', self.board_status)
         if not self.lockstep:
@@ -510,6 +512,8 @@ class Stm32BridgeNode(Node):
             t_ns = self.clockmap.host_ns(board_ns, rx_wall_ns)
             if self.board_start_ns is None:
                 self.board_start_ns = board_ns
+        if self.window_origin_ns is None and self.follower.table is not None:
+            self.window_origin_ns = self.follower.table.t0_ns
         dt_s = 0.0 if self.last_board_ns is None else (board_ns - self.last_board_ns) / 1e9
         self.last_board_ns = board_ns
         tau = [cfg.torque_nm(axis, current / 1000.0)
@@ -534,10 +538,14 @@ class Stm32BridgeNode(Node):
             self.finished = True
 
     def window_over(self, t_ns, board_ns):
-        """Return whether duration_s of the window has passed (from the reference's start)."""
-        table = self.follower.table
-        if table is not None:
-            return t_ns >= table.t0_ns + self.duration_ns
+        """
+        Return whether duration_s of the window has passed (from the reference's start).
+
+        The start is the first reference's: a supervisor's later trajectories (a FAULT's
+        expired one is stamped 2 s back) do not move the window.
+        """
+        if self.window_origin_ns is not None:
+            return t_ns >= self.window_origin_ns + self.duration_ns
         return board_ns - self.board_start_ns >= self.duration_ns
 
     def on_truth(self, truth):

@@ -5,7 +5,9 @@ The supervisor node: decides what the controller follows (docs/operations.md).
 
 Sits between the sun reference and the controller: subscribes the sun's trajectory
 (``sun_trajectory_topic``, the sun reference node publishing there), ``/joint_states``,
-``/solartrack/controller_state`` and ``/solartrack/wind_speed``; publishes the reference the
+``/solartrack/controller_state`` (its fault code), ``/solartrack/wind_speed`` and
+``/diagnostics`` (the ERROR statuses of ``fault_sources``: the plant, the hardware bridge);
+publishes the reference the
 controller follows on ``/solartrack/reference_trajectory`` (latched), the active mode on
 ``/solartrack/supervisor/mode`` (solartrack_msgs/SupervisorMode, latched, one message per
 transition) and ``/diagnostics``; serves ``~/set_mode``, ``~/goto`` and ``~/reset``. Each tick
@@ -16,6 +18,7 @@ import collections
 import math
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -48,6 +51,9 @@ NODE_PARAMS = [
           'publishes its trajectory.', read_only=True),
     Param('horizon_s', 5.0, 'A bridge trajectory runs this long past its end, time to send '
           'the steady one. [s]', read_only=True, low=1.0, high=600.0),
+    Param('fault_sources', ['plant', 'stm32_bridge'], 'Nodes (their /diagnostics hardware_id) '
+          'whose ERROR statuses latch FAULT: the plant and the hardware bridge.',
+          read_only=True),
     Param('sun_horizon_s', 600.0, 'Back on the sun, the trajectory sent holds this much of '
           "the sun's knots ahead, renewed half-way. [s]", read_only=True, low=60.0,
           high=86400.0),
@@ -86,12 +92,14 @@ class SupervisorNode(Node):
         self.wind_queue = collections.deque()     # samples not yet due, by stamp
         self.js_wall_ns = None
         self.q_meas = (math.nan, math.nan)
-        self.controller_fault = False
+        self.controller_code = 0
+        self.device_status = {}                   # status name -> (level, message)
         self.log_lines = []
         self.js_decoder = wire.Decoder('sensor_msgs/msg/JointState', (
             'header.stamp.sec', 'header.stamp.nanosec', 'position'))
         self.js_stamp_ns = 0
-        self.state_decoder = wire.Decoder('solartrack_msgs/msg/ControllerState', ('fault',))
+        self.state_decoder = wire.Decoder('solartrack_msgs/msg/ControllerState',
+                                          ('fault', 'fault_code'))
         self.pub_ref = self.create_publisher(JointTrajectory, topics.REFERENCE_TRAJECTORY,
                                              qos.LATCHED)
         self.pub_mode = self.create_publisher(SupervisorMode, sm.MODE_TOPIC, MODE_QOS)
@@ -105,6 +113,9 @@ class SupervisorNode(Node):
         self.create_subscription(ControllerState, topics.CONTROLLER_STATE, self.on_state,
                                  qos.LATEST, raw=True)
         self.create_subscription(WindSpeed, sm.WIND_TOPIC, self.on_wind, WIND_QOS)
+        self.fault_sources = frozenset(v['fault_sources'])
+        self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diagnostics,
+                                 qos.DIAGNOSTICS)
         self.create_service(SetMode, '~/set_mode', self.on_set_mode)
         self.create_service(Goto, '~/goto', self.on_goto)
         self.create_service(Trigger, '~/reset', self.on_reset)
@@ -154,14 +165,34 @@ class SupervisorNode(Node):
             self.q_meas = (math.nan, math.nan)
 
     def on_state(self, data):
-        """Keep the controller's fault flag; a fault acts at once, not at the next tick."""
+        """Keep the controller's fault code; a fault acts at once, not at the next tick."""
         try:
-            fault, = self.state_decoder.decode(data)
+            fault, code = self.state_decoder.decode(data)
         except CdrError:
             return
-        self.controller_fault = bool(fault)
+        # A controller that sets the flag without a code (none does) counts as its kernel's.
+        self.controller_code = int(code) if code or not fault else 8
         if fault and self.state is not None and self.state.mode != sv.FAULT:
             self.on_watch()
+
+    def on_diagnostics(self, msg):
+        """Keep the plant's and the bridge's statuses; an ERROR acts at once."""
+        error = False
+        for status in msg.status:
+            if status.hardware_id not in self.fault_sources:
+                continue
+            level = int.from_bytes(status.level, 'little') if isinstance(
+                status.level, bytes) else int(status.level)
+            self.device_status[status.name] = (level, status.message)
+            error = error or level == int.from_bytes(DiagnosticStatus.ERROR, 'little')
+        if error and self.state is not None and self.state.mode != sv.FAULT:
+            self.on_watch()
+
+    def device_faults(self):
+        """Return the ERROR statuses of the fault sources, one text each."""
+        error = int.from_bytes(DiagnosticStatus.ERROR, 'little')
+        return tuple(f'{name}: {message}' for name, (level, message)
+                     in sorted(self.device_status.items()) if level == error)
 
     def on_wind(self, msg):
         """Queue a wind sample; a tick uses the newest one stamped at or before it."""
@@ -196,8 +227,8 @@ class SupervisorNode(Node):
         wind_age = math.nan if stamp is None else t_s - (stamp - self.t0_ns) / 1e9
         js_age = (math.nan if self.js_wall_ns is None
                   else (time.monotonic_ns() - self.js_wall_ns) / 1e9)
-        return sv.Inputs(t_s, speed, wind_age, js_age, self.q_meas, self.controller_fault,
-                         self.sun)
+        return sv.Inputs(t_s, speed, wind_age, js_age, self.q_meas, self.controller_code,
+                         self.sun, self.device_faults())
 
     # ------------------------------------------------------------------ ticks
     def on_tick(self):
