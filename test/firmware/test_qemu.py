@@ -209,11 +209,13 @@ def test_config_clamping_busy_and_sim_reset_refused(qemu_pty):
     fd = qemu_pty
     reader = h.FrameReader(fd)
     assert request_info(fd, reader) is not None
-    os.write(fd, h.wire(h.CONFIG, 1, period_us=2000, watchdog_ms=200, duty_limit=2000,
+    # The longest watchdog (1 s): the SIM_RESET below must reach the board while it is still
+    # enabled (measured: with 200 ms, a loaded CI machine delivered it after the trip).
+    os.write(fd, h.wire(h.CONFIG, 1, period_us=2000, watchdog_ms=1000, duty_limit=2000,
                         current_limit_ma=0))
     _, ack = reader.until(lambda f: f[1] == h.CONFIG_ACK, 2.0)
     assert ack is not None
-    assert ack[3] == {'result': 0, 'field': 255, 'period_us': 2000, 'watchdog_ms': 200,
+    assert ack[3] == {'result': 0, 'field': 255, 'period_us': 2000, 'watchdog_ms': 1000,
                       'duty_limit': 2000, 'current_limit_ma': 0}
     frames = reader.read(0.1)
     tm = telemetry(frames)
@@ -233,7 +235,7 @@ def test_config_clamping_busy_and_sim_reset_refused(qemu_pty):
         assert busy is not None and (busy[3]['result'], busy[3]['period_us']) == (2, 2000)
     finally:
         commander.stop()
-    # SIM_RESET while enabled (the 200 ms watchdog keeps the board enabled meanwhile): ignored,
+    # SIM_RESET while enabled (the 1 s watchdog keeps the board enabled meanwhile): ignored,
     # CMD_REJECTED until the next accepted COMMAND.
     os.write(fd, h.wire(h.SIM_RESET, 3, q0=-2.0, q1=-1.0))
     _, refused = reader.until(
@@ -242,15 +244,15 @@ def test_config_clamping_busy_and_sim_reset_refused(qemu_pty):
     assert refused[3]['status'] & h.ST_ENABLED
     truth = reader.until(lambda f: f[1] == h.SIM_TRUTH, 1.0)[1]
     assert truth[3]['q0'] > -1.0, 'SIM_RESET applied while enabled'
-    # A 200 ms watchdog at a 2 ms period trips 200-202 ms after the period showing the last
-    # command.
+    # A 1000 ms watchdog at a 2 ms period trips 1000-1002 ms after the period showing the
+    # last command.
     last_seq = commander.last_seq
     _, tripped = reader.until(
         lambda f: f[1] == h.TELEMETRY and f[3]['status'] & h.ST_WATCHDOG
         and f[3]['last_cmd_seq'] == last_seq, 5.0)
     assert tripped is not None
     shown = [f for f in telemetry(reader.log) if f[3]['last_cmd_seq'] == last_seq]
-    assert 200000 <= tripped[3]['t_us'] - shown[0][3]['t_us'] <= 202000
+    assert 1000000 <= tripped[3]['t_us'] - shown[0][3]['t_us'] <= 1002000
 
 
 def test_current_mode(qemu_pty):

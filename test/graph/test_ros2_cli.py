@@ -96,6 +96,25 @@ def test_ros2_launch_runs_the_graph_and_records_it(cli, tmp_path):
     assert 'process has died' not in result.stdout, result.stdout[-3000:]
 
 
+def test_ros2_launch_with_the_supervisor(cli, tmp_path):
+    """supervisor:=true: the supervisor between the sun reference and the controller."""
+    bag = tmp_path / 'supervised'
+    result = cli('launch', 'solartrack_bringup', 'sim.launch.py', 'mode:=lockstep',
+                 'duration_s:=3.0', 'supervisor:=true', 'record:=true', f'bag:={bag}',
+                 timeout=180)
+    out = result.stdout + result.stderr
+    assert result.returncode == 0, out[-3000:]
+    assert 'process has died' not in out, out[-3000:]
+    assert 'TRACK: passing the sun reference through' in out, out[-3000:]
+    from solartrack_bag import read_bag
+    data = read_bag(str(bag), topics=['/joint_states', '/solartrack/supervisor/mode',
+                                      '/solartrack/controller_state'])
+    assert len(data['/joint_states'].t_ns) == 3000
+    assert list(data['/solartrack/supervisor/mode'].fields['mode_name'])[0] == 'TRACK'
+    # The controller followed the supervisor's reference: no faulty tick.
+    assert not any(data['/solartrack/controller_state'].fields['fault'])
+
+
 @pytest.mark.solo
 def test_ros2_param_and_topic_hz_on_a_running_graph(cli, repo_root):
     params = os.path.join(repo_root, 'config', 'graph.yaml')

@@ -267,6 +267,27 @@ def after_mode(name, count, action):
     return wrapped
 
 
+def after_settled(count, settle_s, action):
+    """
+    Return an action that first waits for the count-th TRACK message and its bridge's end.
+
+    It acts once the graph's time is ``settle_s`` past the end of that TRACK's bridge, so
+    the tracking error there can be checked whatever the timing of the graph (the bridge
+    back from a fall under the safe command is as long as the fall).
+    """
+    def wrapped(operator):
+        deadline = time.monotonic() + 60.0
+        while True:
+            tracks = [m for m in operator.modes if m.mode_name == 'TRACK']
+            if len(tracks) >= count and operator.now_ns() is not None and operator.now_ns() \
+                    >= tracks[count - 1].bridge_end_s * 1e9 + settle_s * 1e9:
+                return action(operator)
+            operator.spin()
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'TRACK number {count} did not settle')
+    return wrapped
+
+
 def controller_fault_and_reset(operator):
     """
     Raise the controller's lowest accepted elevation above the mount; FAULT; restore; reset.
@@ -293,9 +314,10 @@ def stall_and_reset(process, module, seconds=2.6):
         stall(process, seconds, module)
         operator.wait_mode('FAULT', since)
         # A reset is refused while /joint_states are still stale: retry, as an operator would.
+        # Promptly: the mount falls under the safe command until the reset.
         deadline = time.monotonic() + 15.0
         while True:
-            operator.spin(0.2)
+            operator.spin(0.02)
             reply = operator.call('reset', Trigger.Request())
             if reply.success or time.monotonic() > deadline:
                 return reply
@@ -313,12 +335,12 @@ def child_pid(parent_pid, module):
     raise LookupError(module)
 
 
-def start_graph(env, bag, mode, duration_s, extra=()):
+def start_graph(env, bag, mode, duration_s, extra=(), start='12:00'):
     """Start solartrack up with the supervisor; return the Popen."""
     controller, case = LOCKSTEP if mode == 'lockstep' else REALTIME
     command = [os.path.join(os.path.dirname(sys.executable), 'solartrack'), 'up', '--quiet',
                '--supervisor', '--mode', mode, '--controller', controller, '--case', case,
-               '--start', '12:00', '--duration', str(duration_s), '--record', str(bag)]
+               '--start', start, '--duration', str(duration_s), '--record', str(bag)]
     for name, value in SUPERVISOR.items():
         command += ['--param', f'supervisor.{name}={value}']
     command += list(extra)

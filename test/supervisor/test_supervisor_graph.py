@@ -19,7 +19,7 @@ import pytest
 from rclpy.serialization import deserialize_message
 import scenario as sc
 from solartrack_bag import reader
-from solartrack_msgs.msg import SupervisorMode
+from solartrack_msgs.msg import ControllerState, SupervisorMode
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -31,10 +31,12 @@ BAND_DEG = 0.5
 SETTLE_AFTER_S = 3.0
 #: The scripted day's window: the last reset's bridge back from where the mount fell in
 #: FAULT, and a few seconds of tracking after it. [s]
-DAY_S = 46.0
-#: The controller's fault state to the supervisor's FAULT, wall clock: delivery, the
-#: supervisor's 10 ms callback batches, and a loaded 2-core test machine. [s]
-WALL_LAG_S = 0.1
+DAY_S = 50.0
+#: The controller's fault state to the supervisor's FAULT: on the wall clock delivery and
+#: the supervisor's 10 ms callback batches (measured 2.9-48 ms in lockstep, 8.6 ms in
+#: realtime), in sim time a lockstep graph that does not wait for the supervisor (measured
+#: 0-1 ms). The bound leaves room for a loaded 2-core test machine. [s]
+WALL_LAG_S = 0.25
 
 
 def modes_of(bag):
@@ -51,8 +53,24 @@ def modes_of(bag):
                     out.append(types.SimpleNamespace(
                         header=msg.header, mode_name=msg.mode_name, cause=msg.cause,
                         fault_cause=msg.fault_cause, bridge_end_s=msg.bridge_end_s,
+                        stow_causes=list(msg.stow_causes),
                         publish_ns=message.publish_time))
     return out
+
+
+def first_trajectory_stamp_ns(bag):
+    """Return the stamp of the first recorded reference trajectory (mcap, rclpy)."""
+    from mcap.reader import make_reader
+    from trajectory_msgs.msg import JointTrajectory
+
+    for name in sorted(os.listdir(bag)):
+        if name.endswith('.mcap'):
+            with open(os.path.join(bag, name), 'rb') as f:
+                for _, _, message in make_reader(f).iter_messages(
+                        topics=['/solartrack/reference_trajectory'], log_time_order=True):
+                    stamp = deserialize_message(message.data, JointTrajectory).header.stamp
+                    return stamp.sec * 1_000_000_000 + stamp.nanosec
+    raise LookupError('no reference trajectory in the bag')
 
 
 def states_of(bag):
@@ -62,7 +80,8 @@ def states_of(bag):
     return {'t_ns': np.asarray(s.stamp_ns), 'publish_ns': np.asarray(s.publish_t_ns),
             'q_ref': np.asarray(f['q_ref_rad']),
             'e': np.asarray(f['tracking_error_rad']), 'effort': np.asarray(f['effort_nm']),
-            'fault': np.asarray(f['fault']).astype(bool)}
+            'fault': np.asarray(f['fault']).astype(bool),
+            'fault_code': np.asarray(f['fault_code'])}
 
 
 def stamp_s(msg, t0_ns):
@@ -154,12 +173,21 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
     events = [
         (3.0, 'manual_while_stowed', sc.after_mode('STOW', 1, lambda op: op.call(
             'set_mode', sc.set_mode('MANUAL')))),
+        # The supervisor itself paused past the lockstep /joint_states timeout (a loaded
+        # machine): no FAULT, the plant kept publishing (measured in CI: a 2.2 s pause of the
+        # supervisor's callbacks was taken for a stale plant).
+        (10.5, 'supervisor_pause', lambda op: sc.stall(
+            process, 2.5, 'solartrack_tools.nodes.supervisor')),
         (13.5, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
             'goto', sc.goto(3.0, 1.1)))),
         (16.0, 'jog', lambda op: op.call('goto', sc.jog((0.03, 0.02), 1.0))),
         (18.5, 'track', lambda op: op.call('set_mode', sc.set_mode('TRACK'))),
-        (25.5, 'stall', sc.stall_and_reset(process, 'solartrack_sim.nodes.plant', 2.6)),
-        (32.0, 'controller_fault', sc.controller_fault_and_reset),
+        # Each fault once the previous return to TRACK had its SETTLE_AFTER_S and a little
+        # more, so that every recovery is checked.
+        (24.0, 'stall', sc.after_settled(3, SETTLE_AFTER_S + 0.5, sc.stall_and_reset(
+            process, 'solartrack_sim.nodes.plant', 2.6))),
+        (30.0, 'controller_fault', sc.after_settled(4, SETTLE_AFTER_S + 0.5,
+                                                    sc.controller_fault_and_reset)),
     ]
     try:
         done = sc.play(operator, process, events, speeds, duration_s)
@@ -188,6 +216,8 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
         assert abs(t_got - t_expected) <= 0.1, (name, t_expected, t_got)
     assert 'gust' in modes[1].cause and modes[2].cause.startswith('wind released')
     assert 'stale /joint_states' in stall_fault.fault_cause
+    log = open(bag + '.run/logs/supervisor.log').read()
+    assert 'this node ran no callback for' in log, 'the supervisor did not pause'
     assert 'out of range' in controller_fault.fault_cause, controller_fault.fault_cause
     states = states_of(bag)
     worst = check_reference(states, t0_ns)
@@ -198,10 +228,10 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
     # wall clock that is the middleware's delivery and the supervisor's 10 ms batches; in
     # sim time the lockstep graph does not wait for the supervisor, so it may be further.
     t = (states['t_ns'] - t0_ns) / 1e9
-    first = np.flatnonzero(states['fault'] & (t > 31.5))[0]
+    first = np.flatnonzero(states['fault_code'] == ControllerState.FAULT_OUT_OF_RANGE)[0]
     lag_wall = (controller_fault.publish_ns - states['publish_ns'][first]) / 1e9
     lag_sim = stamp_s(controller_fault, t0_ns) - t[first]
-    assert lag_wall <= WALL_LAG_S, (lag_wall, lag_sim)
+    assert lag_wall <= WALL_LAG_S and lag_sim <= WALL_LAG_S, (lag_wall, lag_sim)
     until = np.flatnonzero(t >= stamp_s(modes[9], t0_ns))[0]
     assert np.all(states['effort'][first:until] == 0.0)
     # After every return to TRACK (the wind release, the operator's TRACK, both resets)
@@ -216,6 +246,54 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
           f'fault lag {lag_wall * 1e3:.1f} ms wall, {lag_sim * 1e3:.1f} ms sim; '
           f'reference max |d1|, |d2|, |d3| / dt^k {worst.round(4)}; '
           f'recovery (bridge end s, max error deg) {recovery}')
+
+
+def test_night_stow_at_sunset_in_lockstep(ros_env, tmp_path):
+    """
+    At sunset the supervisor stows (cause: night) at the first tick after the crossing.
+
+    The stow moves along a C2 bridge that ends at rest at the stow pose. The crossing is
+    computed here from the table the sun reference builds (the supervisor sees only its knots).
+    The window starts at 18:06:36 solar time, in the afternoon when the sun's azimuth (272 deg)
+    is nearer -90 deg than 90 deg: the sun's azimuth branch follows the supervisor's stow
+    azimuth (pi), inside its cable wrap [0, 2 pi], not the table's default (pi / 2), which
+    would put q1* at -1.48 rad and hold the mount.
+    """
+    from solartrack_ephemeris.paper import paper_reference_table
+
+    # Sunset at 18:06:41.2; the bridge to the stow pose, one quintic within 0.2 rad/s, lasts
+    # 16 s.
+    start_h, duration_s = 18.0 + 6.6 / 60.0, 24.0
+    table = paper_reference_table('cooper', 'follow', start_h, start_h + 0.05,
+                                  stow_azimuth_rad=math.pi)
+    t = np.arange(0.0, duration_s, 1e-4)
+    q = table.evaluate(t).q_rad
+    crossing = t[np.flatnonzero(q[:, 1] < 0.0)[0]]
+    assert 0.0 <= q[0, 0] <= 2 * math.pi and 3.0 < crossing < 8.0, (q[0], crossing)
+    tick = sc.SUPERVISOR['supervisor.tick_s']
+    expected = math.ceil(crossing / tick - 1e-9) * tick
+    bag = str(tmp_path / 'bag')
+    process = sc.start_graph(ros_env, bag, 'lockstep', duration_s, start='18:06.6')
+    out, _ = process.communicate(timeout=180)
+    assert process.returncode == 0, out
+    t0_ns = first_trajectory_stamp_ns(bag)     # the sun's, passed through at the start
+    modes = [m for m in modes_of(bag) if stamp_s(m, t0_ns) < duration_s - 0.5]
+    names = [m.mode_name for m in modes]
+    assert names == ['TRACK', 'STOW'], [(m.mode_name, m.cause) for m in modes]
+    stow = modes[1]
+    assert 'night' in stow.cause and list(stow.stow_causes) == ['night'], stow.cause
+    got = stamp_s(stow, t0_ns)
+    assert abs(got - expected) <= 1e-6 + 0.05, (got, expected, crossing)
+    states = states_of(bag)
+    worst = check_reference(states, t0_ns)
+    end = stow.bridge_end_s - t0_ns / 1e9
+    ts = (states['t_ns'] - t0_ns) / 1e9
+    assert end < duration_s - 1.0, end
+    rest = states['q_ref'][ts > end + 0.1]
+    assert np.allclose(rest, [math.pi, math.pi / 2], atol=1e-9), rest[[0, -1]]
+    print(f'sunset crossing {crossing:.4f} s, STOW at {got:.3f} s (expected {expected:.3f}); '
+          f'bridge to the stow pose ends at {end:.2f} s; reference max |d1|, |d2|, |d3| / '
+          f'dt^k {worst.round(4)}')
 
 
 @pytest.mark.solo
@@ -268,8 +346,7 @@ def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
     states = states_of(bag)
     late = check_safe_in_fault(states, modes, t0_ns)
     assert len(late) == 3 and max(late) <= 1, late
-    t = (states['t_ns'] - t0_ns) / 1e9
-    first = np.flatnonzero(states['fault'] & (t > 17.5))[0]
+    first = np.flatnonzero(states['fault_code'] == ControllerState.FAULT_OUT_OF_RANGE)[0]
     lag_wall = (modes[9].publish_ns - states['publish_ns'][first]) / 1e9
     assert lag_wall <= WALL_LAG_S, lag_wall
     print(f'realtime: controller fault to FAULT {lag_wall * 1e3:.1f} ms; wind expected '

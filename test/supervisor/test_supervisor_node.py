@@ -24,3 +24,24 @@ def test_bad_parameters_refuse_the_start(ros_env, override, text):
     assert result.returncode == 2, result.stdout + result.stderr
     lines = result.stderr.strip().splitlines()
     assert lines[-1].startswith('supervisor: error: ') and text in lines[-1], lines
+
+
+def test_the_sun_azimuth_branch_follows_the_supervisors_stow_azimuth():
+    """graph.plan and up's --param: the sun reference starts nearest the wrap's middle."""
+    import math
+
+    from solartrack_tools import engine, graph, up
+    from solartrack_tools import supervisor as sv
+
+    scenario = engine.Scenario(controller='pid', case='undisturbed', start_h=18.1, end_h=18.2)
+    plain = graph.plan(scenario, 'lockstep', 10.0)
+    assert 'stow_azimuth_rad' not in plain.node('sun_reference').parameters
+    supervised = graph.plan(scenario, 'lockstep', 10.0, supervisor=True)
+    assert supervised.node('sun_reference').parameters['stow_azimuth_rad'] \
+        == sv.SupervisorConfig().stow_azimuth_rad == math.pi
+    up._apply_params(supervised, ['supervisor.supervisor.stow_azimuth_rad=3.5'])
+    assert supervised.node('sun_reference').parameters['stow_azimuth_rad'] == 3.5
+    again = graph.plan(scenario, 'lockstep', 10.0, supervisor=True)
+    up._apply_params(again, ['supervisor.supervisor.stow_azimuth_rad=3.5',
+                             'sun_reference.stow_azimuth_rad=2.0'])
+    assert again.node('sun_reference').parameters['stow_azimuth_rad'] == 2.0

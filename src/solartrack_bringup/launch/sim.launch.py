@@ -50,6 +50,11 @@ def generate_launch_description():
     # The supervisor reads /joint_states too: one more consumer the plant waits for.
     js_consumers = PythonExpression(["(2 if '", record, "' == 'true' else 1) + (1 if '",
                                      supervised, "' == 'true' else 0)"])
+    # Supervised, the sun's azimuth starts on the branch nearest the supervisor's stow azimuth
+    # (pi, the middle of its cable wrap [0, 2 pi]); otherwise the table's default (pi / 2).
+    sun_stow_azimuth = ParameterValue(PythonExpression(
+        ["3.141592653589793 if '", supervised, "' == 'true' else 1.5707963267948966"]),
+        value_type=float)
     return LaunchDescription([
         DeclareLaunchArgument('params_file', default_value=default_params,
                               description='ROS 2 parameters file of the graph'),
@@ -94,7 +99,7 @@ def generate_launch_description():
                                                 "' == 'lockstep' else 'now'"]),
                  'start_delay_s': ParameterValue(LaunchConfiguration('start_delay_s'),
                                                  value_type=float),
-                 'trajectory_topic': sun_topic}]),
+                 'trajectory_topic': sun_topic, 'stow_azimuth_rad': sun_stow_azimuth}]),
         Node(package='solartrack_tools', executable='supervisor', name='supervisor',
              condition=IfCondition(supervised), parameters=[params_file, {
                  'use_sim_time': lockstep,

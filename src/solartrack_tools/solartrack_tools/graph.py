@@ -63,6 +63,12 @@ _CLASSES = {'recorder': 'RecorderNode', 'metrics': 'MetricsNode',
             'plant': 'PlantNode', 'stm32_bridge': 'Stm32BridgeNode',
             'supervisor': 'SupervisorNode'}
 
+#: With a supervisor the sun's azimuth starts on the branch nearest the supervisor's stow
+#: azimuth, the middle of its cable wrap (else a window starting after about 17:00 puts q1*
+#: near -90 deg, outside the wrap [0, 2 pi], and the supervisor holds). ``up`` passes a
+#: ``--param supervisor.supervisor.stow_azimuth_rad`` on to the sun reference. [rad]
+SUPERVISOR_STOW_AZIMUTH_RAD = math.pi
+
 #: With a supervisor the sun reference publishes here and the supervisor publishes the
 #: reference the controller follows (docs/operations.md).
 SUN_TRAJECTORY_TOPIC = '/solartrack/sun_trajectory'
@@ -206,8 +212,9 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                               time_base='table' if lockstep else 'now',
                               start_delay_s=0.0 if lockstep else (
                                   REALTIME_START_DELAY_S + scenario.warmup_s),
-                              **({'trajectory_topic': SUN_TRAJECTORY_TOPIC} if supervisor
-                                 else {}))))
+                              **({'trajectory_topic': SUN_TRAJECTORY_TOPIC,
+                                  'stow_azimuth_rad': SUPERVISOR_STOW_AZIMUTH_RAD}
+                                 if supervisor else {}))))
     if supervisor:
         nodes.append(NodePlan('supervisor', 'solartrack_tools', 'supervisor',
                               'solartrack_tools.nodes.supervisor', dict(

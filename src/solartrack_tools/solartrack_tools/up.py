@@ -238,6 +238,15 @@ def _apply_params(the_plan, items):
         except yaml.YAMLError:
             raise ArgumentError('--param', f'{item!r}: the value is not YAML') from None
         the_plan.node(node).parameters[name] = value
+    # The supervisor's stow azimuth is the middle of its cable wrap: the sun's azimuth branch
+    # follows it unless the sun reference's own is given (graph.SUPERVISOR_STOW_AZIMUTH_RAD).
+    given = {item.partition('=')[0] for item in items}
+    if 'supervisor' in names and 'supervisor.supervisor.stow_azimuth_rad' in given \
+            and 'sun_reference.stow_azimuth_rad' not in given:
+        value = the_plan.node('supervisor').parameters['supervisor.stow_azimuth_rad']
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            # (A value of another type is refused by the supervisor itself, by name.)
+            the_plan.node('sun_reference').parameters['stow_azimuth_rad'] = float(value)
 
 
 def _die_with_parent():

@@ -45,6 +45,11 @@ PARAMS = [
           read_only=True, choices=('cooper', 'spa')),
     Param('night', 'follow', 'Below the horizon: follow the formula (the paper) or stow.',
           read_only=True, choices=('follow', 'stow')),
+    Param('stow_azimuth_rad', ReferenceConfig.stow_azimuth_rad, 'The stow azimuth (a joint '
+          'angle): the first day starts on the azimuth branch nearest it, so q1* starts within '
+          'half a turn of it (and night:=stow stows there). With a supervisor: its stow '
+          'azimuth, the middle of its cable wrap (docs/operations.md). [rad]', read_only=True,
+          low=-4.0 * math.pi, high=4.0 * math.pi),
     Param('start_solar_h', 8.0, 'paper: window start, local solar time on day 93. [h]',
           read_only=True, low=0.0, high=23.999),
     Param('end_solar_h', 20.0, 'paper: window end, local solar time (may pass 24). [h]',
@@ -106,11 +111,12 @@ class SunReferenceNode(Node):
                                  f'start_solar_h={v["start_solar_h"]!r}')
             return paper_reference_table(v['algorithm'], v['night'], v['start_solar_h'],
                                          paper_table_end_h(v['start_solar_h'],
-                                                           v['end_solar_h']))
+                                                           v['end_solar_h']),
+                                         stow_azimuth_rad=v['stow_azimuth_rad'])
         config = ReferenceConfig(latitude_rad=math.radians(v['latitude_deg']),
                                  longitude_rad=math.radians(v['longitude_deg']),
                                  elevation_m=v['elevation_m'], algorithm=v['algorithm'],
-                                 night=v['night'])
+                                 night=v['night'], stow_azimuth_rad=v['stow_azimuth_rad'])
         start = (self.get_clock().now().nanoseconds if v['start_utc'] == 'now'
                  else parse_instant_ns(v['start_utc']))
         return build_reference_table(config, start, v['duration_s'])

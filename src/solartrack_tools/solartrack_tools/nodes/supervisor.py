@@ -91,6 +91,11 @@ class SupervisorNode(Node):
         self.wind = (math.nan, None)              # (speed, stamp ns) in force
         self.wind_queue = collections.deque()     # samples not yet due, by stamp
         self.js_wall_ns = None
+        # When this node last ran a callback, and its longest pause between two (steady
+        # clock): staleness is not judged right after a pause of its own (see inputs()).
+        self.alive_ns = None
+        self.longest_pause_s = 0.0
+        self.judge_after_ns = 0
         self.q_meas = (math.nan, math.nan)
         self.controller_code = 0
         self.device_status = {}                   # status name -> (level, message)
@@ -121,8 +126,8 @@ class SupervisorNode(Node):
         self.create_service(Trigger, '~/reset', self.on_reset)
         self.create_timer(self.config.tick_s, self.on_tick)
         # Staleness on the steady clock: a stalled lockstep plant stops sim time as well.
-        self.create_timer(min(0.05, self.config.joint_states_timeout_s / 2.0), self.on_watch,
-                          clock=self.wall)
+        self.watch_period_ns = int(min(0.05, self.config.joint_states_timeout_s / 2.0) * 1e9)
+        self.create_timer(self.watch_period_ns / 1e9, self.on_watch, clock=self.wall)
         self.diag = diagnostics.Diagnostics(self)
         self.diag.add('supervisor', self.status)
         self.get_logger().info(f'supervisor: waiting for the sun trajectory on '
@@ -154,8 +159,29 @@ class SupervisorNode(Node):
             self.publish_mode(sv.Transition(t, sv.TRACK, sv.TRACK, 'start'))
             self.get_logger().info('TRACK: passing the sun reference through')
 
+    def alive(self):
+        """
+        Note that this node runs a callback now; return whether it had paused before it.
+
+        A node whose own callbacks stopped for a while (a loaded machine, a long callback)
+        finds every input old when it resumes, though the plant kept publishing: the
+        /joint_states taken after the pause say so. After a pause longer than half the
+        timeout, staleness is judged only once the callbacks queued meanwhile had their turn
+        (one watch period later); a plant that is really silent is judged then.
+        """
+        now = time.monotonic_ns()
+        pause = 0 if self.alive_ns is None else now - self.alive_ns
+        self.alive_ns = now
+        if pause > self.config.joint_states_timeout_s * 5e8:
+            self.longest_pause_s = max(self.longest_pause_s, pause / 1e9)
+            self.judge_after_ns = now + self.watch_period_ns // 2
+            self.problems.report('own_pause', f'this node ran no callback for {pause / 1e9:.3f} '
+                                 's: /joint_states staleness judged once its queue is taken')
+        return now < self.judge_after_ns
+
     def on_joint_states(self, data):
         """Keep the measured pose and when it came (plant or bridge health)."""
+        self.alive()
         self.js_wall_ns = time.monotonic_ns()
         try:
             sec, nsec, position = self.js_decoder.decode(data)
@@ -166,6 +192,7 @@ class SupervisorNode(Node):
 
     def on_state(self, data):
         """Keep the controller's fault code; a fault acts at once, not at the next tick."""
+        self.alive()
         try:
             fault, code = self.state_decoder.decode(data)
         except CdrError:
@@ -225,7 +252,7 @@ class SupervisorNode(Node):
             self.wind = self.wind_queue.popleft()
         speed, stamp = self.wind
         wind_age = math.nan if stamp is None else t_s - (stamp - self.t0_ns) / 1e9
-        js_age = (math.nan if self.js_wall_ns is None
+        js_age = (math.nan if self.js_wall_ns is None or self.alive()
                   else (time.monotonic_ns() - self.js_wall_ns) / 1e9)
         return sv.Inputs(t_s, speed, wind_age, js_age, self.q_meas, self.controller_code,
                          self.sun, self.device_faults())
@@ -233,6 +260,7 @@ class SupervisorNode(Node):
     # ------------------------------------------------------------------ ticks
     def on_tick(self):
         """Step the core for every tick that is due (a sim clock may jump several)."""
+        self.alive()
         if self.state is None:
             return
         t = self.t_s()
@@ -377,7 +405,8 @@ class SupervisorNode(Node):
             message = f'{sv.MODE_NAMES[s.mode]}: {s.last_cause}'
         values.update({'mode': sv.MODE_NAMES[s.mode], 'transitions': s.transitions,
                        'wind gust m/s': s.gust_m_s, 'wind mean m/s': s.mean_m_s,
-                       'wind stowed': s.wind_stowed, 'fault': s.fault_cause or 'none'})
+                       'wind stowed': s.wind_stowed, 'fault': s.fault_cause or 'none',
+                       'longest pause of its own callbacks s': self.longest_pause_s})
         for i, line in enumerate(self.log_lines):
             values[f'transition {i}'] = line
         return level, message, values
