@@ -374,10 +374,20 @@ def play(operator, process, events, speeds, stop_s, timeout_s=240.0):
     return done
 
 
-def stall(process, seconds, module='solartrack_sim.nodes.plant'):
-    """Stop the plant process for a while (SIGSTOP, SIGCONT); return the stall's wall time."""
+def stall(process, seconds, module='solartrack_sim.nodes.plant', operator=None):
+    """
+    Stop a node's process for a while (SIGSTOP, SIGCONT); return the stall's wall time.
+
+    With ``operator`` the test's node spins meanwhile (the graph goes on without the stopped
+    node: the wind and the clock keep coming); else it sleeps.
+    """
     pid = child_pid(process.pid, module)
     os.kill(pid, signal.SIGSTOP)
-    time.sleep(seconds)
-    os.kill(pid, signal.SIGCONT)
+    try:
+        if operator is not None:
+            operator.spin(seconds)
+        else:
+            time.sleep(seconds)
+    finally:
+        os.kill(pid, signal.SIGCONT)
     return seconds

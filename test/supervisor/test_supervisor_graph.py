@@ -20,6 +20,7 @@ from rclpy.serialization import deserialize_message
 import scenario as sc
 from solartrack_bag import reader
 from solartrack_msgs.msg import ControllerState, SupervisorMode
+from solartrack_tools.graph import LOCKSTEP_STALE_S
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -88,11 +89,22 @@ def stamp_s(msg, t0_ns):
     return (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec - t0_ns) / 1e9
 
 
-def check_reference(states, t0_ns):
-    """q* continuous with rate, acceleration and jerk bounded, wherever it exists."""
+def check_reference(states, t0_ns, missing_ticks=False):
+    """
+    q* continuous with rate, acceleration and jerk bounded, wherever it exists.
+
+    With ``missing_ticks`` (realtime: the controller may skip measurements that came late)
+    a run of ticks is also split where a tick is missing; else that is an error.
+    """
     q = states['q_ref']
     t = (states['t_ns'] - t0_ns) / 1e9
-    ok = np.all(np.isfinite(q), axis=1)
+    # Within the window: before it (the realtime warm-up) the controller holds the first
+    # knot at rest, and the sun's rate starts at the window's start (the graph's warm-up
+    # convention, docs/graph.md), not a transition of the supervisor.
+    ok = np.all(np.isfinite(q), axis=1) & (t >= 0.0)
+    if missing_ticks:
+        ok[1:] &= np.abs(np.diff(t) - DT) < 1e-9     # a gap ends a run (the tick after it
+        ok[:-1] &= np.abs(np.diff(t) - DT) < 1e-9    # starts none)
     runs = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
     worst = np.zeros(3)
     for a, b in zip(runs[::2], runs[1::2]):
@@ -175,9 +187,9 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
             'set_mode', sc.set_mode('MANUAL')))),
         # The supervisor itself paused past the lockstep /joint_states timeout (a loaded
         # machine): no FAULT, the plant kept publishing (measured in CI: a 2.2 s pause of the
-        # supervisor's callbacks was taken for a stale plant).
+        # supervisor's callbacks was taken for a stale plant, with the timeout then 2 s).
         (10.5, 'supervisor_pause', lambda op: sc.stall(
-            process, 2.5, 'solartrack_tools.nodes.supervisor')),
+            process, LOCKSTEP_STALE_S + 0.5, 'solartrack_tools.nodes.supervisor', op)),
         (13.5, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
             'goto', sc.goto(3.0, 1.1)))),
         (16.0, 'jog', lambda op: op.call('goto', sc.jog((0.03, 0.02), 1.0))),
@@ -185,7 +197,7 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
         # Each fault once the previous return to TRACK had its SETTLE_AFTER_S and a little
         # more, so that every recovery is checked.
         (24.0, 'stall', sc.after_settled(3, SETTLE_AFTER_S + 0.5, sc.stall_and_reset(
-            process, 'solartrack_sim.nodes.plant', 2.6))),
+            process, 'solartrack_sim.nodes.plant', LOCKSTEP_STALE_S + 0.6))),
         (30.0, 'controller_fault', sc.after_settled(4, SETTLE_AFTER_S + 0.5,
                                                     sc.controller_fault_and_reset)),
     ]
@@ -310,6 +322,7 @@ def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
             'set_mode', sc.set_mode('MANUAL')))),
         (7.0, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
             'goto', sc.goto(3.0, 1.1)))),
+        (8.5, 'jog', lambda op: op.call('goto', sc.jog((0.03, 0.02), 1.0))),
         (10.0, 'track', lambda op: op.call('set_mode', sc.set_mode('TRACK'))),
         (12.5, 'stop', lambda op: op.call('set_mode', sc.set_mode('FAULT'))),
         (13.0, 'reset', lambda op: op.call('reset', sc.Trigger.Request())),
@@ -325,18 +338,19 @@ def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
     assert process.returncode == 0, out
     replies = {n: r for n, _, r in done}
     assert not replies['manual_while_stowed'].accepted
-    for name in ('goto', 'track', 'stop'):
+    for name in ('goto', 'jog', 'track', 'stop'):
         assert replies[name].accepted, (name, replies[name])
     assert replies['reset'].success, replies['reset']
     assert replies['stall'].success, replies['stall']
     assert replies['controller_fault'][2].success, replies['controller_fault']
     modes = [m for m in modes_of(bag) if stamp_s(m, t0_ns) < duration_s - 0.3]
     names = [m.mode_name for m in modes]
-    assert names == ['TRACK', 'STOW', 'TRACK', 'MANUAL', 'TRACK', 'FAULT', 'TRACK', 'FAULT',
-                     'TRACK', 'FAULT', 'TRACK'], [(m.mode_name, m.cause) for m in modes]
-    assert 'operator stop' in modes[5].fault_cause
-    assert 'stale' in modes[7].fault_cause, modes[7].fault_cause
-    assert 'out of range' in modes[9].fault_cause, modes[9].fault_cause
+    assert names == ['TRACK', 'STOW', 'TRACK', 'MANUAL', 'MANUAL', 'TRACK', 'FAULT', 'TRACK',
+                     'FAULT', 'TRACK', 'FAULT', 'TRACK'], [(m.mode_name, m.cause) for m in modes]
+    assert 'jog' in modes[4].cause, modes[4].cause
+    assert 'operator stop' in modes[6].fault_cause
+    assert 'stale' in modes[8].fault_cause, modes[8].fault_cause
+    assert 'out of range' in modes[10].fault_cause, modes[10].fault_cause
     expected = sc.expected_wind_events(speeds, sc.SUPERVISOR['supervisor.tick_s'])
     got = [round(stamp_s(m, t0_ns), 3) for m in modes[1:3]]
     # On the wall clock the supervisor's ticks fall where its timer fires: within a tick
@@ -344,11 +358,13 @@ def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
     for t_got, (name, t_expected) in zip(got, expected[:2]):
         assert abs(t_got - t_expected) <= 0.1, (name, t_expected, t_got)
     states = states_of(bag)
+    worst = check_reference(states, t0_ns, missing_ticks=True)
     late = check_safe_in_fault(states, modes, t0_ns)
     assert len(late) == 3 and max(late) <= 1, late
     first = np.flatnonzero(states['fault_code'] == ControllerState.FAULT_OUT_OF_RANGE)[0]
-    lag_wall = (modes[9].publish_ns - states['publish_ns'][first]) / 1e9
+    lag_wall = (modes[10].publish_ns - states['publish_ns'][first]) / 1e9
     assert lag_wall <= WALL_LAG_S, lag_wall
     print(f'realtime: controller fault to FAULT {lag_wall * 1e3:.1f} ms; wind expected '
           f'{[(n, round(x, 3)) for n, x in expected[:2]]}, got {got}; '
-          f'ticks from FAULT to the safe command {late}')
+          f'ticks from FAULT to the safe command {late}; reference max |d1|, |d2|, |d3| / '
+          f'dt^k {worst.round(4)}')

@@ -38,6 +38,7 @@ controller:
     algorithm: aadrc           # aadrc | assc | ladrc | pid
     trigger: measurement       # a tick per /joint_states message | timer
     stale_after_s: 0.05        # older or missing measurements -> the safe command [s]
+    restart_after_s: 0.1       # good again after a longer fault: state restarted [s]
 
 metrics:
   ros__parameters:

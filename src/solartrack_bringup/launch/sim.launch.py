@@ -105,7 +105,7 @@ def generate_launch_description():
                  'use_sim_time': lockstep,
                  'sun_trajectory_topic': '/solartrack/sun_trajectory',
                  'supervisor.joint_states_timeout_s': ParameterValue(PythonExpression([
-                     "2.0 if '", mode, "' == 'lockstep' else 0.5"]), value_type=float)}]),
+                     "5.0 if '", mode, "' == 'lockstep' else 0.5"]), value_type=float)}]),
         Node(package='solartrack_control', executable='controller', name='controller',
              parameters=[params_file, {
                  'use_sim_time': lockstep, 'algorithm': LaunchConfiguration('controller'),

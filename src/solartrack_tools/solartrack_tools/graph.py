@@ -30,11 +30,13 @@ PLANTS = ('sim', 'board', 'stm32')
 #: the sun reference's 10 Hz) need no finer clock, and the data carry exact stamps.
 LOCKSTEP_CLOCK_PERIOD_STEPS = 10
 
-#: Lockstep: the supervisor's /joint_states timeout (wall clock: sim time stops with the
-#: plant). Measured: one process per node, no pause of the graph above 35 ms in a 24 s
-#: scripted day; with --layout composed the graph paused 2-3 s after some reference
-#: changes (cause not found), which this timeout takes for a stalled plant. [s]
-LOCKSTEP_STALE_S = 2.0
+#: Lockstep: the supervisor's /joint_states timeout (wall clock). Sim time stops with the
+#: plant, so nothing moves while it is silent and the timeout only has to tell a dead plant
+#: from a slow machine. Measured: with three test workers on two cores a whole lockstep
+#: graph stood still for 3.2 s (one process per node), and with --layout composed it
+#: paused 2-3 s after some reference changes; with 2 s both were taken for a stalled
+#: plant. [s]
+LOCKSTEP_STALE_S = 5.0
 
 #: Realtime: the window starts this long after the sun reference node, time for the other
 #: nodes to start (their first command comes ~1-2 s after start here) and to hold the start

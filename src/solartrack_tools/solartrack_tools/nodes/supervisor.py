@@ -166,23 +166,26 @@ class SupervisorNode(Node):
         A node whose own callbacks stopped for a while (a loaded machine, a long callback)
         finds every input old when it resumes, though the plant kept publishing: the
         /joint_states taken after the pause say so. After a pause longer than half the
-        timeout, staleness is judged only once the callbacks queued meanwhile had their turn
-        (one watch period later); a plant that is really silent is judged then.
+        timeout, staleness is not judged until a /joint_states was taken again, or for one
+        more timeout; a plant that is really silent is judged then (measured in CI: 35 ms
+        after a 2.5 s pause the supervisor, working off its queue on a loaded machine, had
+        taken none yet).
         """
         now = time.monotonic_ns()
         pause = 0 if self.alive_ns is None else now - self.alive_ns
         self.alive_ns = now
         if pause > self.config.joint_states_timeout_s * 5e8:
             self.longest_pause_s = max(self.longest_pause_s, pause / 1e9)
-            self.judge_after_ns = now + self.watch_period_ns // 2
+            self.judge_after_ns = now + int(self.config.joint_states_timeout_s * 1e9)
             self.problems.report('own_pause', f'this node ran no callback for {pause / 1e9:.3f} '
-                                 's: /joint_states staleness judged once its queue is taken')
+                                 's: /joint_states staleness judged once one is taken')
         return now < self.judge_after_ns
 
     def on_joint_states(self, data):
         """Keep the measured pose and when it came (plant or bridge health)."""
         self.alive()
         self.js_wall_ns = time.monotonic_ns()
+        self.judge_after_ns = 0                  # a sample taken: staleness can be judged
         try:
             sec, nsec, position = self.js_decoder.decode(data)
             self.q_meas = (position[0], position[1])
