@@ -185,12 +185,19 @@ class Operator:
             self.spin()
             if time.monotonic() > deadline:
                 raise TimeoutError(f'service {name} not available')
-        future = client.call_async(request)
-        while not future.done():
-            self.spin()
-            if time.monotonic() > deadline:
-                raise TimeoutError(f'service {name} did not answer')
-        return future.result()
+        while True:
+            future = client.call_async(request)
+            while not future.done():
+                self.spin()
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f'service {name} did not answer')
+            reply = future.result()
+            # The supervisor refuses while it catches up after a pause of its own: try
+            # again, as its message says (an operator would).
+            if 'catching up' not in getattr(reply, 'message', '') \
+                    or time.monotonic() > deadline:
+                return reply
+            self.spin(0.1)
 
     def wait_mode(self, name, since, timeout_s=30.0):
         """Spin until a mode message named ``name`` arrived after the first ``since``."""
@@ -372,6 +379,23 @@ def play(operator, process, events, speeds, stop_s, timeout_s=240.0):
         if t >= stop_s:
             break
     return done
+
+
+def run_day(operator, process, events, speeds, duration_s):
+    """
+    Play the events, let the graph finish, and check that it ended well.
+
+    Returns ``(replies, t0_ns)``: what each event got, by name, and the sun trajectory's
+    stamp (table time 0).
+    """
+    try:
+        done = play(operator, process, events, speeds, duration_s)
+        t0_ns = operator.t0_ns
+    finally:
+        operator.close()
+    out, _ = process.communicate(timeout=120)
+    assert process.returncode == 0, out
+    return {name: reply for name, _, reply in done}, t0_ns
 
 
 def stall(process, seconds, module='solartrack_sim.nodes.plant', operator=None):

@@ -409,3 +409,26 @@ def test_track_holds_before_the_sun_reference_leaves_the_cable_wrap():
     _, reply, out = sv.request(cfg, state, ('set_mode', 'TRACK'), inputs(1.0, sun))
     assert not reply.accepted and 'soft joint limits' in reply.message
     assert out.mode == sv.HOLD
+
+
+def test_a_late_decision_bridges_from_the_graphs_time_not_its_own():
+    # A tick stepped late (the supervisor behind the graph): the stow is decided at t_s = 10
+    # while the graph is at 15; the bridge starts lead_s after 15, on the lattice, so the
+    # reference before it is the sun's and the controller never gets a bridge already begun.
+    cfg = config()
+    sun = synthetic_sun()
+    state = sv.initial_state(cfg, 0.0)
+    late = sv.Inputs(t_s=10.0, wind_m_s=2.0, wind_age_s=0.05, joint_states_age_s=0.001,
+                     q_meas_rad=(1.8, 0.6), sun=sun, now_s=15.0)
+    state, reply, out = sv.request(cfg, state, ('set_mode', 'STOW'), late)
+    assert reply.accepted and out.transitions[0].t_s == 10.0
+    bridge = [s for s in state.plan.segments if s.kind not in ('sun', 'hold', 'none')][0]
+    assert bridge.t0_s == pytest.approx(15.0 + cfg.lead_s, abs=1e-9)
+    for t in (10.0, 12.0, 15.49):
+        assert np.allclose(reference(state.plan, t, sun), sun.state(t), atol=0, rtol=0)
+    assert_c2_and_limits(cfg, state.plan, sun, 14.0, state.plan.settled_s + 1.0)
+    # Without now_s (or with one earlier than t_s) the bridge starts lead_s after t_s.
+    state = sv.initial_state(cfg, 0.0)
+    state, _, _ = sv.request(cfg, state, ('set_mode', 'STOW'), late._replace(now_s=math.nan))
+    bridge = [s for s in state.plan.segments if s.kind not in ('sun', 'hold', 'none')][0]
+    assert bridge.t0_s == pytest.approx(10.0 + cfg.lead_s, abs=1e-9)

@@ -185,11 +185,14 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
     events = [
         (3.0, 'manual_while_stowed', sc.after_mode('STOW', 1, lambda op: op.call(
             'set_mode', sc.set_mode('MANUAL')))),
-        # The supervisor itself paused past the lockstep /joint_states timeout (a loaded
-        # machine): no FAULT, the plant kept publishing (measured in CI: a 2.2 s pause of the
-        # supervisor's callbacks was taken for a stale plant, with the timeout then 2 s).
-        (10.5, 'supervisor_pause', lambda op: sc.stall(
-            process, LOCKSTEP_STALE_S + 0.5, 'solartrack_tools.nodes.supervisor', op)),
+        # The supervisor itself paused for more than half the lockstep /joint_states
+        # timeout (a loaded machine): no FAULT, the plant kept publishing (measured in CI: a
+        # 2.2 s pause of the supervisor's callbacks was taken for a stale plant, with the
+        # timeout then 2 s). Not longer: a subscriber of the lockstep loop stopped for 5.5 s
+        # left the plant blocked in its publication for 60 s after it resumed.
+        (10.5, 'supervisor_pause', lambda op: (sc.stall(
+            process, 0.6 * LOCKSTEP_STALE_S, 'solartrack_tools.nodes.supervisor', op),
+            op.spin(0.5))),
         (13.5, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
             'goto', sc.goto(3.0, 1.1)))),
         (16.0, 'jog', lambda op: op.call('goto', sc.jog((0.03, 0.02), 1.0))),
@@ -201,14 +204,7 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
         (30.0, 'controller_fault', sc.after_settled(4, SETTLE_AFTER_S + 0.5,
                                                     sc.controller_fault_and_reset)),
     ]
-    try:
-        done = sc.play(operator, process, events, speeds, duration_s)
-        t0_ns = operator.t0_ns
-    finally:
-        operator.close()
-    out, _ = process.communicate(timeout=120)
-    assert process.returncode == 0, out
-    replies = {n: r for n, _, r in done}
+    replies, t0_ns = sc.run_day(operator, process, events, speeds, duration_s)
     assert not replies['manual_while_stowed'].accepted
     assert 'wind' in replies['manual_while_stowed'].message
     for name in ('goto', 'jog', 'track'):
@@ -329,14 +325,7 @@ def test_shortened_day_in_realtime(ros_env, rclpy_context, tmp_path):
         (15.0, 'stall', sc.stall_and_reset(process, 'solartrack_sim.nodes.plant', 1.2)),
         (18.0, 'controller_fault', sc.controller_fault_and_reset),
     ]
-    try:
-        done = sc.play(operator, process, events, speeds, duration_s)
-        t0_ns = operator.t0_ns
-    finally:
-        operator.close()
-    out, _ = process.communicate(timeout=120)
-    assert process.returncode == 0, out
-    replies = {n: r for n, _, r in done}
+    replies, t0_ns = sc.run_day(operator, process, events, speeds, duration_s)
     assert not replies['manual_while_stowed'].accepted
     for name in ('goto', 'jog', 'track', 'stop'):
         assert replies[name].accepted, (name, replies[name])

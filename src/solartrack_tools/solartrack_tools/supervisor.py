@@ -230,6 +230,11 @@ class Inputs(NamedTuple):
     device_faults : tuple of str
         Faults the plant or the hardware bridge reports (their ERROR diagnostics), one text
         each; empty when there is none.
+    now_s : float
+        The graph's newest time the caller knows, in table time (NaN: ``t_s``). A tick taken
+        late (a catch-up after the caller fell behind) decides at ``t_s`` but its bridge
+        starts ``lead_s`` after ``now_s``, so the controller never gets a bridge that has
+        already begun. [s]
 
     """
 
@@ -241,6 +246,7 @@ class Inputs(NamedTuple):
     controller_fault_code: int = 0
     sun: object = None
     device_faults: tuple = ()
+    now_s: float = math.nan
 
 
 #: ControllerState.FAULT_* codes by what the supervisor does with them: measurement faults
@@ -438,13 +444,19 @@ def _bridge_to(config, mode, t_b, start, inputs):
     return [bridge, shaping.Segment('hold', bridge.t1_s, math.inf, 1.0, pose)]
 
 
+def _bridge_after(inputs):
+    """Return the time a bridge starts lead_s after: the decision's, or the graph's if later."""
+    now = inputs.now_s
+    return inputs.t_s if not now > inputs.t_s else now
+
+
 def _transition(config, state, inputs, mode, cause, segments=None):
     """Switch to a mode along a bridge; return (state, transition) or (state, None)."""
     t = inputs.t_s
     if mode == FAULT:
         plan = shaping.switch(state.plan, t, [shaping.Segment('none', t, math.inf)])
     else:
-        t_b = shaping.lattice_ceil(t + config.lead_s, config.knot_step_s)
+        t_b = shaping.lattice_ceil(_bridge_after(inputs) + config.lead_s, config.knot_step_s)
         base, start = _start_state(config, state, t_b, inputs)
         if base is None:
             return state, None
@@ -720,7 +732,7 @@ def _set_mode(config, state, name, inputs, auto):
 
 
 def _manual(config, state, inputs, segments, cause):
-    t_b = shaping.lattice_ceil(inputs.t_s + config.lead_s, config.knot_step_s)
+    t_b = shaping.lattice_ceil(_bridge_after(inputs) + config.lead_s, config.knot_step_s)
     base, start = _start_state(config, state, t_b, inputs)
     if base is None:
         return None

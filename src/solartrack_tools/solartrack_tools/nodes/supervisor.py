@@ -60,6 +60,14 @@ NODE_PARAMS = [
 ]
 
 
+def _level(value):
+    """Return a DiagnosticStatus level as an int (rclpy gives a one-byte bytes)."""
+    return int.from_bytes(value, 'little') if isinstance(value, bytes) else int(value)
+
+
+_ERROR = _level(DiagnosticStatus.ERROR)
+
+
 def _describe(field):
     return f'Supervisor configuration field {field} (docs/operations.md).'
 
@@ -201,7 +209,7 @@ class SupervisorNode(Node):
         except CdrError:
             return
         # A controller that sets the flag without a code (none does) counts as its kernel's.
-        self.controller_code = int(code) if code or not fault else 8
+        self.controller_code = int(code) if code or not fault else ControllerState.FAULT_KERNEL
         if fault and self.state is not None and self.state.mode != sv.FAULT:
             self.on_watch()
 
@@ -211,18 +219,16 @@ class SupervisorNode(Node):
         for status in msg.status:
             if status.hardware_id not in self.fault_sources:
                 continue
-            level = int.from_bytes(status.level, 'little') if isinstance(
-                status.level, bytes) else int(status.level)
+            level = _level(status.level)
             self.device_status[status.name] = (level, status.message)
-            error = error or level == int.from_bytes(DiagnosticStatus.ERROR, 'little')
+            error = error or level == _ERROR
         if error and self.state is not None and self.state.mode != sv.FAULT:
             self.on_watch()
 
     def device_faults(self):
         """Return the ERROR statuses of the fault sources, one text each."""
-        error = int.from_bytes(DiagnosticStatus.ERROR, 'little')
         return tuple(f'{name}: {message}' for name, (level, message)
-                     in sorted(self.device_status.items()) if level == error)
+                     in sorted(self.device_status.items()) if level == _ERROR)
 
     def on_wind(self, msg):
         """Queue a wind sample; a tick uses the newest one stamped at or before it."""
@@ -258,13 +264,14 @@ class SupervisorNode(Node):
         js_age = (math.nan if self.js_wall_ns is None or self.alive()
                   else (time.monotonic_ns() - self.js_wall_ns) / 1e9)
         return sv.Inputs(t_s, speed, wind_age, js_age, self.q_meas, self.controller_code,
-                         self.sun, self.device_faults())
+                         self.sun, self.device_faults(), self.t_s())
 
     # ------------------------------------------------------------------ ticks
     def on_tick(self):
         """Step the core for every tick that is due (a sim clock may jump several)."""
-        self.alive()
-        if self.state is None:
+        if self.alive() or self.state is None:
+            # After a pause of its own the graph's time is not known until a /joint_states
+            # was taken: the ticks due are stepped then.
             return
         t = self.t_s()
         dt = self.config.tick_s
@@ -363,6 +370,11 @@ class SupervisorNode(Node):
         """Run one operator request through the core; return its Reply."""
         if self.state is None:
             return sv.Reply(False, 'refused: no sun trajectory yet')
+        if self.alive():
+            reply = sv.Reply(False, 'refused: the supervisor is catching up after a pause of '
+                             "its own (the graph's time not known yet); try again")
+            self.get_logger().info(f'request {what!r}: {reply.message}')
+            return reply
         self.state, reply, out = sv.request(self.config, self.state, what,
                                             self.inputs(self.t_s()))
         self.after(out)
