@@ -314,6 +314,40 @@ def controller_fault_and_reset(operator):
     return narrowed, restored, operator.call('reset', Trigger.Request())
 
 
+def controller_fault_frozen(process, module='solartrack_sim.nodes.plant'):
+    """
+    Return an action: a controller fault with the lockstep plant stopped meanwhile.
+
+    As controller_fault_and_reset, but the plant is stopped (SIGSTOP) while the operator
+    restores the range, and the reset follows promptly.
+
+    Under the safe command (zero torque) the paper's mount falls freely, and on a loaded
+    machine the operator's service calls take seconds of sim time: measured in CI, 2.5 s of
+    fall, the mount swinging through -pi/2, and after the reset the plant's integration
+    diverged under the saturated command. Stopping the plant stops sim time (for less than
+    the lockstep /joint_states timeout), so the fall lasts from the fault to the reset only.
+    """
+    def action(operator):
+        since = len(operator.modes)
+        narrowed = operator.call('param', controller_limits([-8 * math.pi, 1.45]))
+        operator.wait_mode('FAULT', since)
+        pid = child_pid(process.pid, module)
+        os.kill(pid, signal.SIGSTOP)
+        try:
+            restored = operator.call('param', controller_limits(
+                [-8 * math.pi, -math.pi / 2 - 0.2]))
+        finally:
+            os.kill(pid, signal.SIGCONT)
+        # The reset is refused until the controller's state shows the range restored.
+        deadline = time.monotonic() + 15.0
+        while True:
+            reply = operator.call('reset', Trigger.Request())
+            if reply.success or time.monotonic() > deadline:
+                return narrowed, restored, reply
+            operator.spin(0.005)
+    return action
+
+
 def stall_and_reset(process, module, seconds=2.6):
     """Return an action: stall the plant past the timeout; FAULT; reset once it runs."""
     def action(operator):

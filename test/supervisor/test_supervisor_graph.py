@@ -202,7 +202,7 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
         (24.0, 'stall', sc.after_settled(3, SETTLE_AFTER_S + 0.5, sc.stall_and_reset(
             process, 'solartrack_sim.nodes.plant', LOCKSTEP_STALE_S + 0.6))),
         (30.0, 'controller_fault', sc.after_settled(4, SETTLE_AFTER_S + 0.5,
-                                                    sc.controller_fault_and_reset)),
+                                                    sc.controller_fault_frozen(process))),
     ]
     replies, t0_ns = sc.run_day(operator, process, events, speeds, duration_s)
     assert not replies['manual_while_stowed'].accepted
