@@ -431,6 +431,17 @@ class Setup:
         if self.check_only:
             self.log('out of date')
             return
+        # numba checks a cached kernel against its own file's time stamp only: a kernel whose
+        # callee (another module) changed keeps loading the stale machine code, with the old
+        # parameter layout. A change anywhere under src therefore drops every cache.
+        stale = 0
+        for root, _, names in os.walk(SRC):
+            for name in names:
+                if name.endswith(('.nbi', '.nbc')):
+                    os.remove(os.path.join(root, name))
+                    stale += 1
+        if stale:
+            self.log(f'dropped {stale} stale numba cache files')
         result = subprocess.run([self.venv_python, '-m', 'solartrack_tools.warm'],
                                 capture_output=True, text=True, check=False)
         if result.returncode != 0:

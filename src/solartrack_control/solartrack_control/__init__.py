@@ -12,7 +12,9 @@ paper's ambiguities were resolved.
 
 from solartrack_control.adaptive import AadrcConfig, AsscConfig
 from solartrack_control.api import (
+    configure,
     Controller,
+    controller_names,
     CONTROLLERS,
     ControllerSpec,
     ControlOutput,
@@ -22,6 +24,9 @@ from solartrack_control.api import (
     KIND_ASSC,
     KIND_LADRC,
     KIND_PID,
+    parse_controller,
+    PRESET_SEPARATOR,
+    service_name,
     spec_for,
     step,
 )
@@ -33,6 +38,7 @@ from solartrack_control.pid import PidConfig
 __all__ = [
     'AadrcConfig', 'AsscConfig', 'CONTROLLERS', 'ConfigError', 'ControlError', 'ControlOutput',
     'Controller', 'ControllerSpec', 'GainError', 'KIND_AADRC', 'KIND_ASSC', 'KIND_LADRC',
-    'KIND_PID', 'LadrcConfig', 'MeasurementError', 'NominalModel', 'PidConfig', 'decode',
-    'init_state', 'spec_for', 'step',
+    'KIND_PID', 'LadrcConfig', 'MeasurementError', 'NominalModel', 'PRESET_SEPARATOR',
+    'PidConfig', 'configure', 'controller_names', 'decode', 'init_state', 'parse_controller',
+    'service_name', 'spec_for', 'step',
 ]

@@ -37,7 +37,8 @@ import scipy.integrate
 import scipy.linalg
 from solartrack_control import _checks, gains, layout, windowed_ls
 from solartrack_control.errors import ConfigError, GainError, MeasurementError
-from solartrack_control.model import inertia, N_MODEL_PARAMS, NominalModel, U_MAX_DEFAULT_NM
+from solartrack_control.model import (inertia, MODEL_DAMPING, N_MODEL_PARAMS, NominalModel,
+                                      U_MAX_DEFAULT_NM)
 
 # ----------------------------------------------------------------------------------------------
 # Params layout (float64), packed once from the configuration.
@@ -58,9 +59,12 @@ P_REINIT = 34     # consecutive faults after which the next good sample re-initi
 P_GAIN_EXACT = 35  # 1.0: S(t) = S_plus exactly, L advanced by the exact exponential update
 P_DT_NOM = 36     # nominal dt_s of that exponential [s]
 P_EXP = 37        # per axis exp(-l1 S_plus dt_s), 2 x 2 row-major, 8
-P_MODEL = 45      # NominalModel.params(), 6
+P_MODEL = 45      # NominalModel.params(), N_MODEL_PARAMS
 P_DT_MAX = P_MODEL + N_MODEL_PARAMS  # largest dt_s the RK4 steps stay stable for [s]
-N_PARAMS = P_DT_MAX + 1
+P_GATE = P_DT_MAX + 1   # innovation beyond which x_hat restarts at the measurement [rad], 2
+P_VMAX = P_GATE + 2     # approach-rate limit of the position term [rad/s] (0: off), 2
+P_RATE = P_VMAX + 2     # slew limit of the command [N m/s] (0: off), 2
+N_PARAMS = P_RATE + 2
 
 # RK4's stability interval on the negative real axis is about 2.785 / |lambda|; keep a margin.
 RK4_STABLE_LAMBDA_H = 2.5
@@ -73,6 +77,8 @@ ST_LAMBDA = 14    # Lambda-hat, 2 x ncols row-major, 10
 ST_COND_DUE = 26  # samples until the condition number is recomputed
 ST_COND = 27      # last condition number
 ST_FAULTS = 28    # consecutive fault steps
+ST_U_PREV = windowed_ls.ST_EXTRA       # command applied over the previous sample [N m], 2
+ST_INNOV_RESETS = ST_U_PREV + 2        # samples on which the innovation gate restarted x_hat
 
 # ----------------------------------------------------------------------------------------------
 # The paper's values (Section 4.1) and this project's decisions (docs/control.md).
@@ -110,6 +116,41 @@ Q2_DEFAULT = N1_DEFAULT
 RIDGE_Q_DEFAULT_RAD = 0.02
 RIDGE_Q_ASSC_DEFAULT_RAD = 0.01
 RIDGE_QD_DEFAULT_RAD_S = 2.0
+# Innovation gate (docs/control.md section 5.1): in every tracking run |y - x_hat_a| stays
+# below 0.0049 rad (1.1 encoder counts, the cold start included); 0.02 rad is 4.6 counts.
+INNOVATION_RESET_DEFAULT_RAD = 0.02
+
+# The service design (docs/control.md, "The service design"): the same scheme, gains from
+# bandwidths. K^T places (s + w_c)^2 per axis: kp = w_c^2 = 400 s^-2 clears the largest
+# gravity gradient of the elevation, m2 gr lcm2 / d22 = 72.4 s^-2, 5.5 times. L* places
+# (s + w_o)^2, w_o = 6 w_c; L(0) starts at 200 rad/s, for a fast capture of the weight at a
+# start, and Eq. (10) carries it down to L* (less encoder noise in steady state).
+SERVICE_BANDWIDTH_RAD_S = 20.0
+SERVICE_OBSERVER_BANDWIDTH_RAD_S = 120.0
+SERVICE_OBSERVER_START_RAD_S = 200.0
+SERVICE_WINDOW_S = 0.05
+SERVICE_APPROACH_RATE_RAD_S = 1.0
+SERVICE_XI_MAX_RAD_S2 = 150.0
+
+
+def bandwidth_k_t(w_c):
+    """K^T (2 x 4) placing both closed-loop poles of each axis at -w_c [rad/s] (Gao's rule)."""
+    return ((w_c * w_c, 0.0, 2.0 * w_c, 0.0), (0.0, w_c * w_c, 0.0, 2.0 * w_c))
+
+
+def bandwidth_l(w_o):
+    """L (4 x 2) placing both observer poles of each axis at -w_o [rad/s] (Gao's rule)."""
+    return ((2.0 * w_o, 0.0), (0.0, 2.0 * w_o), (w_o * w_o, 0.0), (0.0, w_o * w_o))
+
+
+def service_fields():
+    """Return the fields of the service preset that differ from the paper's configuration."""
+    return {'k_t': bandwidth_k_t(SERVICE_BANDWIDTH_RAD_S),
+            'l_star': bandwidth_l(SERVICE_OBSERVER_BANDWIDTH_RAD_S),
+            'l0': bandwidth_l(SERVICE_OBSERVER_START_RAD_S),
+            'window_s': SERVICE_WINDOW_S,
+            'approach_rate_max_rad_s': (SERVICE_APPROACH_RATE_RAD_S,) * 2,
+            'xi_max_rad_s2': (SERVICE_XI_MAX_RAD_S2,) * 2}
 
 
 def _axis_block(matrix, axis):
@@ -186,6 +227,17 @@ class AadrcConfig:
         Ridge scale for the velocity columns of Lambda_1. [rad/s]
     xi_max_rad_s2 : tuple of float
         Bound on |xi_hat| per axis, applied in the control law and the observer. [rad/s^2]
+    innovation_reset_rad : tuple of float
+        Innovation gate per axis: when |y - x_hat_a| exceeds it at a sample, the observer's
+        position restarts at the measurement and the sample is kept out of the window (the
+        fix of the run-away, docs/control.md section 5.1); 0 turns the gate off. [rad]
+    approach_rate_max_rad_s : tuple of float
+        Bound on the approach rate the position term of Eq. (13) asks for: kp e is limited to
+        (kd + b/d) times it, so a large error closes at about this rate instead of saturating
+        the actuator; 0 (the paper) leaves Eq. (13) linear. [rad/s]
+    u_rate_max_nm_s : tuple of float
+        Slew limit of the command per axis, applied after the saturation; the observer and the
+        window take the limited command, the torque applied. 0: no limit. [N m/s]
     cond_every_steps : int
         The condition number is recomputed every so many samples (held in between).
     u_max_nm : tuple of float
@@ -217,6 +269,9 @@ class AadrcConfig:
     ridge_q_rad: float = RIDGE_Q_DEFAULT_RAD
     ridge_qd_rad_s: float = RIDGE_QD_DEFAULT_RAD_S
     xi_max_rad_s2: tuple = (1.0e3, 1.0e3)
+    innovation_reset_rad: tuple = (INNOVATION_RESET_DEFAULT_RAD, INNOVATION_RESET_DEFAULT_RAD)
+    approach_rate_max_rad_s: tuple = (0.0, 0.0)
+    u_rate_max_nm_s: tuple = (0.0, 0.0)
     cond_every_steps: int = 100
     u_max_nm: tuple = (U_MAX_DEFAULT_NM, U_MAX_DEFAULT_NM)
     safe_effort_nm: tuple = (0.0, 0.0)
@@ -260,6 +315,8 @@ class AadrcConfig:
         set_(self, 'ridge_qd_rad_s', _checks.positive('ridge_qd_rad_s', self.ridge_qd_rad_s))
         set_(self, 'xi_max_rad_s2', _checks.pair('xi_max_rad_s2', self.xi_max_rad_s2,
                                                  _checks.positive))
+        for name in ('innovation_reset_rad', 'approach_rate_max_rad_s', 'u_rate_max_nm_s'):
+            set_(self, name, _checks.pair(name, getattr(self, name), _checks.non_negative))
         set_(self, 'cond_every_steps', _checks.count('cond_every_steps',
                                                      self.cond_every_steps, 1))
         set_(self, 'u_max_nm', _checks.pair('u_max_nm', self.u_max_nm, _checks.positive))
@@ -410,7 +467,9 @@ class AadrcConfig:
             printed, 69 in the position column; unstable at noon, kept for the analysis),
             ``'l_star_printed'`` (L* = L(0) = the printed matrix, no adaptation) or
             ``'l_star_formula'`` (L* = l1 [2 zeta wn, wn^2] = [4, 140] as the printed formula
-            says; unstable in the loop).
+            says; unstable in the loop) or ``'service'`` (the service design of docs/control.md:
+            K^T and L* from the bandwidths w_c = 20 and w_o = 120 rad/s, a 50 ms window, the
+            approach rate bounded at 1 rad/s; pass ``model=`` with what is known of the mount).
         **overrides
             Fields to change.
 
@@ -428,9 +487,11 @@ class AadrcConfig:
             fields = {'l_star': L_STAR_PRINTED, 'l0': L_STAR_PRINTED}
         elif name == 'l_star_formula':
             fields = {'l_star': L_STAR_FORMULA}
+        elif name == 'service':
+            fields = service_fields()
         else:
             raise ConfigError(f'name={name!r} is not a preset of {cls.__name__} (paper, '
-                              'printed_k, l_star_printed, l_star_formula)')
+                              'service, printed_k, l_star_printed, l_star_formula)')
         fields.update(overrides)
         return cls(**fields)
 
@@ -449,6 +510,9 @@ class AadrcConfig:
             p[P_UMAX + axis] = self.u_max_nm[axis]
             p[P_SAFE + axis] = self.safe_effort_nm[axis]
             p[P_XIMAX + axis] = self.xi_max_rad_s2[axis]
+            p[P_GATE + axis] = self.innovation_reset_rad[axis]
+            p[P_VMAX + axis] = self.approach_rate_max_rad_s[axis]
+            p[P_RATE + axis] = self.u_rate_max_nm_s[axis]
         p[P_L1] = self.l1
         p[P_SIGMA:P_SIGMA + 4] = (self.ridge_q_rad, self.ridge_q_rad, self.ridge_qd_rad_s,
                                   self.ridge_qd_rad_s)
@@ -645,23 +709,28 @@ def _advance_gains(params, st, axis, h):
 
 
 @numba.njit(cache=True, error_model='numpy')
-def _observer_rk4(a, b, y, w, la, lb, h):
+def _observer_rk4(a, b, y, w, la, lb, beta, h):
     """
     One RK4 step of one axis of Eq. (7) with y and w = xi_hat + G u held over the step.
 
-    x_a' = x_b + l_a (y - x_a),  x_b' = w + l_b (y - x_a).
+    x_a' = x_b + l_a (y - x_a),  x_b' = w - beta x_b + l_b (y - x_a), where beta = b / d is the
+    known damping of the nominal model (0 for the paper's model, which leaves Eq. (7) as
+    printed).
     """
     k1a = b + la * (y - a)
-    k1b = w + lb * (y - a)
+    k1b = w + lb * (y - a) - beta * b
     a2 = a + 0.5 * h * k1a
-    k2a = b + 0.5 * h * k1b + la * (y - a2)
-    k2b = w + lb * (y - a2)
+    b2 = b + 0.5 * h * k1b
+    k2a = b2 + la * (y - a2)
+    k2b = w + lb * (y - a2) - beta * b2
     a3 = a + 0.5 * h * k2a
-    k3a = b + 0.5 * h * k2b + la * (y - a3)
-    k3b = w + lb * (y - a3)
+    b3 = b + 0.5 * h * k2b
+    k3a = b3 + la * (y - a3)
+    k3b = w + lb * (y - a3) - beta * b3
     a4 = a + h * k3a
-    k4a = b + h * k3b + la * (y - a4)
-    k4b = w + lb * (y - a4)
+    b4 = b + h * k3b
+    k4a = b4 + la * (y - a4)
+    k4b = w + lb * (y - a4) - beta * b4
     h6 = h / 6.0
     return (a + h6 * (k1a + 2.0 * (k2a + k3a) + k4a),
             b + h6 * (k1b + 2.0 * (k2b + k3b) + k4b))
@@ -705,6 +774,9 @@ def _fault(params, st, inputs, ncols, out):
     st[ST_FAULTS] += 1.0
     for axis in range(2):
         out[layout.OUT_EFFORT + axis] = params[P_SAFE + axis]
+        if params[P_RATE + axis] > 0.0:
+            # The slew limit starts from what the actuator got: the safe command.
+            st[ST_U_PREV + axis] = params[P_SAFE + axis]
         out[layout.OUT_EFFORT_UNSAT + axis] = params[P_SAFE + axis]
         out[layout.OUT_SATURATED + axis] = 0.0
         out[layout.OUT_XI_HAT + axis] = _xi_hat(params, st, ncols, axis)
@@ -757,6 +829,18 @@ def adaptive_kernel(params, state, inputs, dt_s, state_out, out):
             st[ST_X_HAT + axis] = inputs[layout.IN_Q_MEAS + axis]
             st[ST_X_HAT + 2 + axis] = 0.0
     st[ST_FAULTS] = 0.0
+    # Innovation gate (docs/control.md 5.1): an estimate that is far from the measurement (a
+    # state held while the mount moved, a start that was not bumpless) restarts at the
+    # measurement, and the sample stays out of the window: the observer's convergence
+    # transient, l_b eps of up to l_b times the gap, is not a disturbance to be fitted.
+    gated = False
+    for axis in range(2):
+        gate = params[P_GATE + axis]
+        if gate > 0.0 and abs(inputs[layout.IN_Q_MEAS + axis] - st[ST_X_HAT + axis]) > gate:
+            st[ST_X_HAT + axis] = inputs[layout.IN_Q_MEAS + axis]
+            gated = True
+    if gated:
+        st[ST_INNOV_RESETS] += 1.0
     # The estimates and gains reported are those this sample's control law uses (at the
     # measurement instant, before the updates below).
     _write_common(params, st, ncols, out)
@@ -771,30 +855,56 @@ def adaptive_kernel(params, state, inputs, dt_s, state_out, out):
     for axis in range(2):
         d = d11 if axis == 0 else d22
         g = 1.0 / d
+        damping = params[P_MODEL + MODEL_DAMPING + axis]
+        beta = damping * g
         xi = _xi_hat(params, st, ncols, axis)
         # Eq. (13) with the feed-forward Eq. (12): u = G^-1 [q*'' - K^T (x_hat - x*) - xi_hat].
         e_q = st[ST_X_HAT + axis] - inputs[layout.IN_Q_REF + axis]
         e_qd = st[ST_X_HAT + 2 + axis] - inputs[layout.IN_QD_REF + axis]
-        v = (inputs[layout.IN_QDD_REF + axis] - params[P_KP + axis] * e_q
-             - params[P_KD + axis] * e_qd - xi)
-        u_unsat = d * v
+        kp = params[P_KP + axis]
+        kd = params[P_KD + axis]
+        vmax = params[P_VMAX + axis]
+        if damping == 0.0 and vmax == 0.0:
+            # The paper's Eq. (13), as printed (the paper preset runs exactly this).
+            v = inputs[layout.IN_QDD_REF + axis] - kp * e_q - kd * e_qd - xi
+            u_unsat = d * v
+        else:
+            # Known damping: fed forward at the reference rate, and counted in the loop's
+            # damping (never cancelled through the noisy velocity estimate).
+            kd_c = max(kd - beta, 0.0)
+            p_term = kp * e_q
+            if vmax > 0.0:
+                bound = (kd_c + beta) * vmax
+                p_term = min(max(p_term, -bound), bound)
+            v = inputs[layout.IN_QDD_REF + axis] - p_term - kd_c * e_qd - xi
+            u_unsat = d * v + damping * inputs[layout.IN_QD_REF + axis]
         u_max = params[P_UMAX + axis]
         u = min(max(u_unsat, -u_max), u_max)
+        rate = params[P_RATE + axis]
+        if rate > 0.0:
+            step_max = rate * h
+            u_prev = st[ST_U_PREV + axis]
+            u = min(max(u, u_prev - step_max), u_prev + step_max)
+            st[ST_U_PREV + axis] = u
         out[layout.OUT_EFFORT + axis] = u
         out[layout.OUT_EFFORT_UNSAT + axis] = u_unsat
         out[layout.OUT_SATURATED + axis] = 1.0 if u != u_unsat else 0.0
         out[layout.OUT_XI_HAT + axis] = xi
         out[layout.OUT_TRACKING_ERROR + axis] = (inputs[layout.IN_Q_MEAS + axis]
                                                  - inputs[layout.IN_Q_REF + axis])
-        # Eq. (7) with the saturated input (structural anti-windup).
+        # Eq. (7) with the applied input (after saturation and slew limit): structural
+        # anti-windup of the observer and of the window.
         a_old = st[ST_X_HAT + axis]
         b_old = st[ST_X_HAT + 2 + axis]
         a_new, b_new = _observer_rk4(a_old, b_old, inputs[layout.IN_Q_MEAS + axis], xi + g * u,
-                                     st[ST_L + 2 * axis], st[ST_L + 2 * axis + 1], h)
+                                     st[ST_L + 2 * axis], st[ST_L + 2 * axis + 1], beta, h)
         st[ST_X_HAT + axis] = a_new
         st[ST_X_HAT + 2 + axis] = b_new
-        # Eq. (17) over one sample, as a rate, keeping the innovation term.
+        # Eq. (17) over one sample, as a rate, keeping the innovation term; the known damping
+        # is not part of the generalised disturbance.
         w = (b_new - b_old) / h - g * u
+        if beta != 0.0:
+            w += beta * 0.5 * (b_old + b_new)
         if axis == 0:
             w0 = w
         else:
@@ -811,9 +921,10 @@ def adaptive_kernel(params, state, inputs, dt_s, state_out, out):
         st[ST_X_HAT + 3] = 0.0
         _fault(params, st, inputs, ncols, out)
         return
-    windowed_ls.push(st, int(params[P_NWIN]), 0.5 * (x_old0 + st[ST_X_HAT]),
-                     0.5 * (x_old1 + st[ST_X_HAT + 1]), 0.5 * (x_old2 + st[ST_X_HAT + 2]),
-                     0.5 * (x_old3 + st[ST_X_HAT + 3]), w0, w1)
+    if not gated:
+        windowed_ls.push(st, int(params[P_NWIN]), 0.5 * (x_old0 + st[ST_X_HAT]),
+                         0.5 * (x_old1 + st[ST_X_HAT + 1]), 0.5 * (x_old2 + st[ST_X_HAT + 2]),
+                         0.5 * (x_old3 + st[ST_X_HAT + 3]), w0, w1)
     want_cond = st[ST_COND_DUE] <= 0.0
     ok, cond = windowed_ls.solve(st, params, P_SIGMA, offset_column, ST_LAMBDA, want_cond)
     if not ok:

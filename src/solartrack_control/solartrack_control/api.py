@@ -107,6 +107,14 @@ class ControllerSpec:
         Integer the offline engine dispatches on inside numba (0..3).
     paper : Callable
         Returns the paper's configuration (with the decisions of docs/control.md).
+    presets : tuple of str
+        Presets a user can name as ``name:preset``; the first, ``paper``, is what the plain
+        name means.
+    service_preset : str
+        The preset the live graph, the supervisor and the STM32 bridge run by default.
+    model_presets : tuple of str
+        Presets that take the mount's known model (``model=``: rotor inertia and damping)
+        from the run's plant, as a tracker builder would enter it.
 
     """
 
@@ -116,6 +124,33 @@ class ControllerSpec:
     init_state: Callable
     kind_id: int
     paper: Callable
+    presets: tuple = ('paper',)
+    service_preset: str = 'paper'
+    model_presets: tuple = ()
+
+    def configure(self, preset='paper', **fields):
+        """
+        Build the configuration of one preset, with fields changed.
+
+        Parameters
+        ----------
+        preset : str
+            One of :attr:`presets`.
+        **fields
+            Configuration fields to change (checked by the configuration class).
+
+        Returns
+        -------
+        object
+            The frozen configuration.
+
+        """
+        if preset not in self.presets:
+            raise ConfigError(f'preset={preset!r} is not a preset of {self.name} '
+                              f'({", ".join(self.presets)})')
+        if preset == 'paper':
+            return self.paper(**fields)
+        return self.config_class.preset(preset, **fields)
 
 
 KIND_AADRC = 0
@@ -125,14 +160,84 @@ KIND_PID = 3
 
 CONTROLLERS = {
     'aadrc': ControllerSpec('aadrc', adaptive.AadrcConfig, adaptive.adaptive_kernel,
-                            adaptive.init_state, KIND_AADRC, adaptive.AadrcConfig.paper),
+                            adaptive.init_state, KIND_AADRC, adaptive.AadrcConfig.paper,
+                            ('paper', 'service', 'printed_k', 'l_star_printed',
+                             'l_star_formula'), 'service', ('service',)),
     'assc': ControllerSpec('assc', adaptive.AsscConfig, adaptive.adaptive_kernel,
                            adaptive.init_state, KIND_ASSC, adaptive.AsscConfig.paper),
     'ladrc': ControllerSpec('ladrc', ladrc.LadrcConfig, ladrc.ladrc_kernel, ladrc.init_state,
-                            KIND_LADRC, ladrc.LadrcConfig.paper),
+                            KIND_LADRC, ladrc.LadrcConfig.paper, ('paper', 'printed_k')),
     'pid': ControllerSpec('pid', pid.PidConfig, pid.pid_kernel, pid.init_state, KIND_PID,
                           pid.PidConfig.paper),
 }
+
+#: Separator of a controller name and its preset: ``aadrc:service``.
+PRESET_SEPARATOR = ':'
+
+
+def parse_controller(name):
+    """
+    Split a controller name into its registry entry and preset.
+
+    Parameters
+    ----------
+    name : str
+        ``algorithm`` (its ``paper`` preset, docs/control.md) or ``algorithm:preset``.
+
+    Returns
+    -------
+    tuple
+        (ControllerSpec, preset name).
+
+    """
+    if not isinstance(name, str):
+        raise ConfigError(f'controller={name!r} must be a name such as aadrc or aadrc:service')
+    algorithm, _, preset = name.partition(PRESET_SEPARATOR)
+    if algorithm not in CONTROLLERS:
+        raise ConfigError(f'controller={name!r}: {algorithm!r} is not one of '
+                          f'{", ".join(CONTROLLERS)}')
+    spec = CONTROLLERS[algorithm]
+    preset = preset or 'paper'
+    if preset not in spec.presets:
+        raise ConfigError(f'controller={name!r}: {preset!r} is not a preset of {algorithm} '
+                          f'({", ".join(spec.presets)})')
+    return spec, preset
+
+
+def controller_names():
+    """Return every name a user can give: each algorithm, and each ``algorithm:preset``."""
+    names = []
+    for algorithm, spec in CONTROLLERS.items():
+        names.append(algorithm)
+        names.extend(f'{algorithm}{PRESET_SEPARATOR}{preset}' for preset in spec.presets)
+    return tuple(names)
+
+
+def service_name(algorithm):
+    """Return ``algorithm:preset`` for the preset the live graph runs by default."""
+    spec, _ = parse_controller(algorithm)
+    return f'{spec.name}{PRESET_SEPARATOR}{spec.service_preset}'
+
+
+def configure(name, **fields):
+    """
+    Build the configuration a controller name stands for, with fields changed.
+
+    Parameters
+    ----------
+    name : str
+        ``algorithm`` or ``algorithm:preset`` (:func:`parse_controller`).
+    **fields
+        Configuration fields to change.
+
+    Returns
+    -------
+    object
+        The frozen configuration.
+
+    """
+    spec, preset = parse_controller(name)
+    return spec.configure(preset, **fields)
 
 
 def spec_for(config):

@@ -47,6 +47,15 @@ class NominalModel:
         Distance from the elevation axis to the elevation link's centre of mass. [m]
     gr_m_s2 : float
         Gravitational acceleration (the controllers do not use it; f is unknown to them). [m/s^2]
+    rotor_inertia_kg_m2 : tuple of float
+        Reflected rotor inertia per joint (azimuth, elevation), N^2 J_rotor of a geared motor,
+        added to d11 and d22. What a tracker builder knows from the motor's datasheet; not in
+        Eq. (38), zero for the paper's model. [kg m^2]
+    damping_nm_s_rad : tuple of float
+        Known linear damping per joint: viscous friction plus, for a voltage-driven motor, the
+        back-EMF damping N^2 eta Kt Ke / R. The observer and the control law of the adaptive
+        ADRC treat it as a known part of f(x) (docs/control.md, "The service design"); zero for
+        the paper's model. [N m s/rad]
 
     """
 
@@ -61,12 +70,22 @@ class NominalModel:
     lcm1_m: float = 0.061
     lcm2_m: float = 0.104
     gr_m_s2: float = 9.81
+    rotor_inertia_kg_m2: tuple = (0.0, 0.0)
+    damping_nm_s_rad: tuple = (0.0, 0.0)
 
     def __post_init__(self):
-        """Check that every parameter is finite and positive."""
+        """Check that every parameter is finite and positive (the added terms >= 0)."""
         for name in ('iy1_kg_m2', 'ix2_kg_m2', 'iy2_kg_m2', 'iz2_kg_m2', 'm1_kg', 'm2_kg',
                      'l1_m', 'l2_m', 'lcm1_m', 'lcm2_m', 'gr_m_s2'):
             object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
+        for name in ('rotor_inertia_kg_m2', 'damping_nm_s_rad'):
+            object.__setattr__(self, name, _checks.pair(name, getattr(self, name),
+                                                        _checks.non_negative))
+
+    @property
+    def is_paper(self):
+        """True when nothing beyond Table 1 is known (no rotor inertia, no damping)."""
+        return not any(self.rotor_inertia_kg_m2) and not any(self.damping_nm_s_rad)
 
     @property
     def d11_cos2_kg_m2(self):
@@ -75,18 +94,23 @@ class NominalModel:
 
     @property
     def d22_kg_m2(self):
-        """Elevation inertia d22 = m2 lcm2^2 + Iz2 of Eq. (38), in kg m^2."""
-        return self.m2_kg * self.lcm2_m ** 2 + self.iz2_kg_m2
+        """Elevation inertia d22 = m2 lcm2^2 + Iz2 of Eq. (38) plus the rotor's, in kg m^2."""
+        return self.m2_kg * self.lcm2_m ** 2 + self.iz2_kg_m2 + self.rotor_inertia_kg_m2[1]
+
+    @property
+    def _d11_const_kg_m2(self):
+        """Constant part of d11: Iy1 plus the azimuth rotor's reflected inertia, in kg m^2."""
+        return self.iy1_kg_m2 + self.rotor_inertia_kg_m2[0]
 
     @property
     def d11_min_kg_m2(self):
         """Smallest d11 over all elevations (a convex combination plus Iy1), in kg m^2."""
-        return self.iy1_kg_m2 + min(self.d11_cos2_kg_m2, self.ix2_kg_m2)
+        return self._d11_const_kg_m2 + min(self.d11_cos2_kg_m2, self.ix2_kg_m2)
 
     @property
     def d11_max_kg_m2(self):
         """Largest d11 over all elevations, in kg m^2."""
-        return self.iy1_kg_m2 + max(self.d11_cos2_kg_m2, self.ix2_kg_m2)
+        return self._d11_const_kg_m2 + max(self.d11_cos2_kg_m2, self.ix2_kg_m2)
 
     def d11_kg_m2(self, q2_rad):
         """
@@ -106,7 +130,7 @@ class NominalModel:
         """
         c = np.cos(q2_rad)
         s = np.sin(q2_rad)
-        d11 = self.d11_cos2_kg_m2 * c * c + self.ix2_kg_m2 * s * s + self.iy1_kg_m2
+        d11 = self.d11_cos2_kg_m2 * c * c + self.ix2_kg_m2 * s * s + self._d11_const_kg_m2
         return float(d11) if np.ndim(d11) == 0 else d11
 
     def params(self):
@@ -116,11 +140,12 @@ class NominalModel:
         Returns
         -------
         tuple of float
-            (m2 lcm2^2 + Iy2, Ix2, Iy1, d22, d11_min, d11_max).
+            (m2 lcm2^2 + Iy2, Ix2, Iy1 + rotor_1, d22 + rotor_2, d11_min, d11_max,
+            damping_1, damping_2).
 
         """
-        return (self.d11_cos2_kg_m2, self.ix2_kg_m2, self.iy1_kg_m2, self.d22_kg_m2,
-                self.d11_min_kg_m2, self.d11_max_kg_m2)
+        return (self.d11_cos2_kg_m2, self.ix2_kg_m2, self._d11_const_kg_m2, self.d22_kg_m2,
+                self.d11_min_kg_m2, self.d11_max_kg_m2, *self.damping_nm_s_rad)
 
 
 #: Default command saturation per axis: the gearbox's allowable torque, 1.96 N m, which is the
@@ -129,7 +154,9 @@ class NominalModel:
 U_MAX_DEFAULT_NM = 1.96
 
 # Number of floats NominalModel.params() contributes to a kernel's params array.
-N_MODEL_PARAMS = 6
+N_MODEL_PARAMS = 8
+#: Offset of the known damping (azimuth, elevation) inside NominalModel.params(). [N m s/rad]
+MODEL_DAMPING = 6
 
 
 @numba.njit(cache=True, error_model='numpy')

@@ -47,7 +47,10 @@ ST_SUM_DZ = 55
 ST_LS_REJECTED = 63
 ST_SCRATCH = 64
 N_SCRATCH = 16
-ST_RING = ST_SCRATCH + N_SCRATCH
+# Slots the controller keeps for itself between the scratch area and the ring.
+ST_EXTRA = ST_SCRATCH + N_SCRATCH
+N_EXTRA = 4
+ST_RING = ST_EXTRA + N_EXTRA
 RING_STRIDE = 6
 
 

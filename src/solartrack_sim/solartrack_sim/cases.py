@@ -53,6 +53,27 @@ class PlantSetup(NamedTuple):
         """Return whether the wind acts."""
         return self.wind_config is not None
 
+    def known_model(self):
+        """
+        Return what a tracker builder knows of this mount beyond Table 1, as model fields.
+
+        The reflected rotor inertia of each axis (the motor's datasheet and the gear ratio) and
+        its linear damping: the gearbox's viscous friction plus, in voltage mode, the back-EMF
+        damping N^2 eta Kt Ke / R. The controllers' nominal model takes these as
+        ``rotor_inertia_kg_m2`` and ``damping_nm_s_rad`` (the service preset,
+        docs/control.md); the payload, the Coulomb friction and the wind stay unknown.
+
+        Returns
+        -------
+        dict
+            ``{'rotor_inertia_kg_m2': (az, el), 'damping_nm_s_rad': (az, el)}``.
+
+        """
+        driven = sa.with_back_emf(self.plant_config, self.actuator_config)
+        return {'rotor_inertia_kg_m2': tuple(float(v) for v in
+                                             self.plant_config.rotor_inertia_kg_m2),
+                'damping_nm_s_rad': tuple(float(v) for v in driven.viscous_nm_s_rad)}
+
     @property
     def use_noise(self):
         """Return whether the encoders add Gaussian noise (a random stream is drawn)."""

@@ -25,8 +25,9 @@ from typing import NamedTuple, Optional
 
 import numba
 import numpy as np
-from solartrack_control import CONTROLLERS
+from solartrack_control import NominalModel, parse_controller
 from solartrack_control import layout as cl
+from solartrack_control.errors import ControlError
 from solartrack_control.adaptive import adaptive_kernel
 from solartrack_control.ladrc import ladrc_kernel
 from solartrack_control.pid import pid_kernel
@@ -111,7 +112,17 @@ class Scenario:
         the warm-up is logged or counted. [s]
     chunk_s : float
         Length of one chunk of the loop (progress and streaming granularity). [s]
+    controller_fields : tuple
+        Sorted ``(field, value)`` pairs changing the preset's configuration (``--set
+        CONTROLLER.FIELD=VALUE``), checked by the configuration class.
+    start_offset_rad : tuple of float
+        The mount starts this far from the reference at t = 0 (azimuth, elevation), at rest;
+        the controller starts bumpless from that measurement. [rad]
 
+    The controller is ``algorithm`` or ``algorithm:preset`` (solartrack_control's registry);
+    plain ``algorithm`` is its paper preset, and ``algorithm:paper`` is normalised to it. A
+    preset that takes the mount's known model (the AADRC's ``service``) gets the case's
+    (:meth:`solartrack_sim.cases.PlantSetup.known_model`) unless a ``model`` field is given.
     """
 
     controller: str = 'aadrc'
@@ -128,12 +139,35 @@ class Scenario:
     settle_s: float = 300.0
     warmup_s: float = 0.0
     chunk_s: float = 60.0
+    controller_fields: tuple = ()
+    start_offset_rad: tuple = (0.0, 0.0)
 
     def __post_init__(self):
         """Validate every field; raise ScenarioError naming the field and value."""
-        if self.controller not in CONTROLLERS:
-            _bad('controller', self.controller, f'must be one of {sorted(CONTROLLERS)}')
+        try:
+            spec, preset = parse_controller(self.controller)
+        except ControlError as error:
+            raise ScenarioError(str(error)) from None
+        if preset == 'paper':
+            object.__setattr__(self, 'controller', spec.name)
         _choice('case', self.case, CASES)
+        offset = self.start_offset_rad
+        if not isinstance(offset, (tuple, list)) or len(offset) != 2 or any(
+                isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                or abs(v) > math.pi for v in offset):
+            _bad('start_offset_rad', offset, 'must be two finite angles within [-pi, pi]')
+        object.__setattr__(self, 'start_offset_rad', tuple(float(v) for v in offset))
+        fields = self.controller_fields
+        if not isinstance(fields, (tuple, list)) or any(
+                not isinstance(f, (tuple, list)) or len(f) != 2 or not isinstance(f[0], str)
+                for f in fields):
+            _bad('controller_fields', fields, 'must be (field, value) pairs')
+        object.__setattr__(self, 'controller_fields',
+                           tuple(sorted((str(k), v) for k, v in fields)))
+        try:
+            controller_config(self)
+        except (ControlError, TypeError) as error:
+            raise ScenarioError(f'{self.controller}: {error}') from None
         _choice('sensor', self.sensor, SENSORS)
         _choice('algorithm', self.algorithm, ('cooper', 'spa'))
         _choice('night', self.night, ('follow', 'stow'))
@@ -172,8 +206,8 @@ class Scenario:
 
     @property
     def name(self):
-        """Return ``controller-case``, the run's short name."""
-        return f'{self.controller}-{self.case}'
+        """Return ``controller-case`` (``aadrc-service-case`` for a preset), the short name."""
+        return f'{self.controller.replace(":", "-")}-{self.case}'
 
     @property
     def n_steps(self):
@@ -195,6 +229,32 @@ class Scenario:
     def as_dict(self):
         """Return the fields as a plain dict (bag metadata)."""
         return dataclasses.asdict(self)
+
+
+def controller_config(scenario, setup=None):
+    """
+    Build the controller configuration of a scenario: its preset, the mount's known model where
+    the preset takes one, and its fields.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+    setup : solartrack_sim.cases.PlantSetup, optional
+        The run's plant side (built from the scenario's case when not given).
+
+    Returns
+    -------
+    object
+        The controller's frozen configuration.
+
+    """
+    spec, preset = parse_controller(scenario.controller)
+    fields = dict(scenario.controller_fields)
+    if preset in spec.model_presets and 'model' not in fields:
+        setup = setup or scases.plant_setup(scenario.case, scenario.sensor)
+        fields['model'] = NominalModel(**setup.known_model())
+    return spec.configure(preset, **fields)
 
 
 def _bad(name, value, requirement):
@@ -240,17 +300,17 @@ def assemble(scenario):
 
     table = paper_reference_table(scenario.algorithm, scenario.night, scenario.start_h,
                                   table_end_h(scenario))
-    spec = CONTROLLERS[scenario.controller]
-    controller_config = spec.paper()
+    spec, _ = parse_controller(scenario.controller)
     setup = scases.plant_setup(scenario.case, scenario.sensor, scenario.noise_std_rad)
+    config = controller_config(scenario, setup)
     arrays = {
         'ref_p': np.ascontiguousarray(table.params, dtype=np.float64),
         'ref_c': np.ascontiguousarray(table.coeffs, dtype=np.float64),
-        'ctl_p': controller_config.params(),
+        'ctl_p': config.params(),
         'dni_p': dni_table(table, scenario),
     }
     arrays.update(setup.arrays)
-    return Assembly(scenario, table, controller_config, setup.plant_config,
+    return Assembly(scenario, table, config, setup.plant_config,
                     setup.actuator_config, setup.encoder_config, setup.chen_config,
                     setup.wind_config, spec.kind_id, arrays)
 
@@ -354,7 +414,8 @@ def initial_state(assembly):
     """
     ref = np.zeros(el.N_OUT)
     ek.reference_eval_kernel(assembly.arrays['ref_p'], assembly.arrays['ref_c'], 0.0, ref)
-    x = np.array([ref[0], ref[1], 0.0, 0.0])
+    x = np.array([ref[0] + assembly.scenario.start_offset_rad[0],
+                  ref[1] + assembly.scenario.start_offset_rad[1], 0.0, 0.0])
     # Bumpless start from the first tick's measurement, noise included, as the node does it.
     sc_ = assembly.scenario
     noise = (scases.first_noise(sc_.seed, sc_.warmup_s > 0.0)
@@ -362,7 +423,7 @@ def initial_state(assembly):
     enc_out = np.zeros(se.N_OUT)
     tk.sense_kernel(assembly.arrays['enc_p'], x, noise, enc_out)
     q_meas = enc_out[se.OUT_Q:se.OUT_Q + 2].copy()
-    ctl = np.asarray(CONTROLLERS[sc_.controller].init_state(
+    ctl = np.asarray(parse_controller(sc_.controller)[0].init_state(
         assembly.controller_config, q_meas), dtype=np.float64).copy()
     chen = (assembly.chen_config.initial() if assembly.chen_config is not None
             else np.zeros(sc.N_STATE))
@@ -516,7 +577,7 @@ class RunResult(NamedTuple):
     dni_loss_wh_m2: tuple = (math.nan, math.nan)  # collector loss (whole, settled) [Wh/m^2]
 
 
-def run(scenario, sink=None, progress=None, clock=None):
+def run(scenario, sink=None, progress=None, clock=None, initial=None):
     """
     Run a scenario through the jitted loop.
 
@@ -531,6 +592,9 @@ def run(scenario, sink=None, progress=None, clock=None):
         ``progress(done_steps, total_steps)`` after every chunk.
     clock : callable, optional
         Wall clock for ``wall_s`` (default ``time.perf_counter``); the loop never reads it.
+    initial : RunState, optional
+        Start from these arrays instead of :func:`initial_state` (e.g. a controller whose
+        state was held while the mount moved; solartrack_tools.recovery).
 
     Returns
     -------
@@ -544,7 +608,7 @@ def run(scenario, sink=None, progress=None, clock=None):
     assembly = scenario if isinstance(scenario, Assembly) else assemble(scenario)
     sc_ = assembly.scenario
     a = assembly.arrays
-    st = initial_state(assembly)
+    st = initial_state(assembly) if initial is None else initial
     total = sc_.n_steps
     chunk_steps = max(1, int(round(sc_.chunk_s / sc_.dt_s)))
     dec = sc_.decimation

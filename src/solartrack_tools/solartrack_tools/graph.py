@@ -133,6 +133,39 @@ def run_metadata(scenario, mode, layout, duration_s):
     return metadata
 
 
+def _flat(value):
+    if isinstance(value, (tuple, list)):
+        return [float(x) for v in value for x in (_flat(v) if isinstance(v, (tuple, list))
+                                                   else [v])]
+    return value
+
+
+def controller_parameters(scenario, plant='sim'):
+    """
+    Return the controller node's parameters for a scenario: algorithm, preset and fields.
+
+    The node's gain parameters default to the preset; the scenario's ``--set`` fields and, for
+    a preset that takes the mount's known model, the model's rotor inertia and damping (those
+    of the case, in voltage mode behind a board) are passed as ``<algorithm>.<field>``, so the
+    node runs exactly the configuration :func:`solartrack_tools.engine.controller_config`
+    builds offline.
+    """
+    from solartrack_control import parse_controller
+    from solartrack_sim import cases as scases
+
+    spec, preset = parse_controller(scenario.controller)
+    params = {'algorithm': spec.name, 'preset': preset}
+    fields = dict(scenario.controller_fields)
+    if preset in spec.model_presets and 'model' not in fields:
+        setup = scases.plant_setup(scenario.case, scenario.sensor,
+                                   drive='case' if plant == 'sim' else 'voltage')
+        for name, value in setup.known_model().items():
+            params[f'{spec.name}.model.{name}'] = _flat(value)
+    for name, value in fields.items():
+        params[f'{spec.name}.{name}'] = _flat(value)
+    return params
+
+
 def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
          layout='processes', plant='sim', port=None, supervisor=False):
     """
@@ -182,6 +215,9 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
         raise ValueError('the bridge runs in a process of its own (layout=processes)')
     if plant != 'sim' and scenario.warmup_s:
         raise ValueError('the bridge has no warm-up: use warmup 0 with a board')
+    if plant != 'sim' and any(scenario.start_offset_rad):
+        raise ValueError('a start offset needs the simulated plant (a board starts where the '
+                         'mount is)')
     if plant != 'sim' and not port:
         raise ValueError(f'plant={plant!r} needs the serial port')
     window_s = scenario.n_steps * scenario.dt_s
@@ -226,7 +262,7 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
     sup = 1 if supervisor else 0
     nodes.append(NodePlan('controller', 'solartrack_control', 'controller',
                           'solartrack_control.nodes.controller', dict(
-                              sim_time, algorithm=scenario.controller,
+                              sim_time, **controller_parameters(scenario, plant),
                               **{'min_subscribers.commands': 1 + rec,
                                  'min_subscribers.controller_state': 1 + rec})))
     nodes.append(NodePlan('plant', 'solartrack_sim', 'plant', 'solartrack_sim.nodes.plant',
@@ -236,6 +272,7 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                                dt_s=scenario.dt_s,
                                warmup_s=scenario.warmup_s if lockstep else 0.0,
                                duration_s=duration,
+                               start_offset_rad=list(scenario.start_offset_rad),
                                **{'min_subscribers.joint_states': 1 + rec + sup,
                                   'min_subscribers.ground_truth': 1 + rec,
                                   'min_subscribers.energy': 1 + rec})))

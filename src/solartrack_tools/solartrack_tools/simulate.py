@@ -19,7 +19,12 @@ import time
 
 from solartrack_tools.errors import ArgumentError as _ArgError
 
-CONTROLLER_NAMES = ('aadrc', 'assc', 'ladrc', 'pid')
+
+
+def _controller_names():
+    from solartrack_control import controller_names
+
+    return controller_names()
 CASE_NAMES = ('undisturbed', 'disturbed', 'test_bed')
 
 
@@ -37,7 +42,14 @@ def add_arguments(parser):
                         help='scenario file (e.g. config/paper.yaml): a mapping "simulate:" '
                              'with any of the options below; options given here override it')
     parser.add_argument('--controller',
-                        help='aadrc|assc|ladrc|pid, or a comma-separated list (default aadrc)')
+                        help='aadrc|assc|ladrc|pid, each optionally :PRESET (aadrc:service; '
+                             'plain aadrc is aadrc:paper), or a comma-separated list '
+                             '(default aadrc)')
+    parser.add_argument('--set', action='append', metavar='CONTROLLER.FIELD=VALUE',
+                        help='change one controller configuration field (repeatable; VALUE '
+                             'is YAML), e.g. aadrc.window_s=0.1')
+    parser.add_argument('--start-offset-deg', metavar='AZ,EL',
+                        help='start the mount this far from the reference (default 0,0) [deg]')
     parser.add_argument('--case',
                         help='undisturbed|disturbed|test_bed, or a comma-separated list '
                              '(default undisturbed)')
@@ -76,7 +88,8 @@ def add_arguments(parser):
 DEFAULTS = {
     'controller': 'aadrc', 'case': 'undisturbed', 'start': '08:00', 'end': '20:00',
     'log_rate': '1', 'topic_rate': None, 'seed': 0, 'algorithm': 'cooper', 'night': 'follow',
-    'sensor': 'encoder', 'noise_deg': 0.0, 'settle': 300.0, 'warmup': 0.0,
+    'sensor': 'encoder', 'noise_deg': 0.0, 'settle': 300.0, 'warmup': 0.0, 'set': None,
+    'start_offset_deg': None,
 }
 
 
@@ -238,7 +251,10 @@ def scenarios_from_args(args):
     from solartrack_tools.engine import Scenario
 
     v = resolve(args)
-    controllers = _names('--controller', v['controller'], CONTROLLER_NAMES)
+    from solartrack_tools import controller_args
+    from solartrack_tools.errors import ScenarioError
+
+    controllers = _names('--controller', v['controller'], _controller_names())
     cases = _names('--case', v['case'], CASE_NAMES)
     start_h = _hhmm('--start', v['start'])
     end_h = _hhmm('--end', v['end'])
@@ -264,12 +280,24 @@ def scenarios_from_args(args):
                                   ('--sensor', 'sensor', ('encoder', 'ideal'))):
         if v[dest] not in choices:
             raise _ArgError(option, f'must be one of {", ".join(choices)}, got {v[dest]!r}')
-    scenarios = [Scenario(controller=c, case=k, start_h=start_h, end_h=end_h,
-                          seed=numbers['seed'], algorithm=v['algorithm'], night=v['night'],
-                          sensor=v['sensor'], noise_std_rad=math.radians(numbers['noise_deg']),
-                          log_rate_hz=log_rate, settle_s=float(numbers['settle']),
-                          warmup_s=float(numbers['warmup']))
-                 for c in controllers for k in cases]
+    sets = v['set']
+    if isinstance(sets, str):
+        sets = [sets]
+    sets = controller_args.parse_sets(sets, controllers)
+    offset = controller_args.parse_offset(v['start_offset_deg'])
+    scenarios = []
+    for c in controllers:
+        for k in cases:
+            try:
+                scenarios.append(Scenario(
+                    controller=c, case=k, start_h=start_h, end_h=end_h, seed=numbers['seed'],
+                    algorithm=v['algorithm'], night=v['night'], sensor=v['sensor'],
+                    noise_std_rad=math.radians(numbers['noise_deg']), log_rate_hz=log_rate,
+                    settle_s=float(numbers['settle']), warmup_s=float(numbers['warmup']),
+                    controller_fields=controller_args.fields_for(c, sets),
+                    start_offset_rad=offset))
+            except ScenarioError as error:
+                raise _ArgError(controller_args.SET, str(error)) from None
     return scenarios, decimations
 
 

@@ -65,7 +65,14 @@ def add_arguments(parser):
     parser.add_argument('--record', metavar='DIR',
                         help='record every topic of the graph into this bag directory')
     parser.add_argument('--config', metavar='YAML', help='scenario file, as for simulate')
-    parser.add_argument('--controller', help='aadrc|assc|ladrc|pid (default aadrc)')
+    parser.add_argument('--controller', help='aadrc|assc|ladrc|pid, optionally :PRESET '
+                        '(default aadrc:service, the service design; plain aadrc is the '
+                        "paper's configuration)")
+    parser.add_argument('--set', action='append', metavar='CONTROLLER.FIELD=VALUE',
+                        help='change one controller configuration field (repeatable; VALUE '
+                             'is YAML), e.g. aadrc.window_s=0.1')
+    parser.add_argument('--start-offset-deg', metavar='AZ,EL',
+                        help='start the mount this far from the reference (default 0,0) [deg]')
     parser.add_argument('--case', help='undisturbed|disturbed|test_bed (default undisturbed)')
     parser.add_argument('--start', help='start, HH:MM local solar time on day 93 (default 08:00)')
     parser.add_argument('--end', help='end, HH:MM (default: --start plus --duration, else 20:00)')
@@ -96,6 +103,12 @@ def scenario_from_args(args):
     from_duration = values['end'] is None and args.duration is not None
     if from_duration:
         values['end'] = '47:59'     # placeholder, replaced by start + duration below
+    if values['controller'] is None and not (
+            args.config and 'controller' in simulate._config_values(args.config)):
+        from solartrack_control import service_name
+
+        # The live graph runs the service design unless told otherwise (docs/control.md).
+        values['controller'] = service_name('aadrc')
     namespace = argparse.Namespace(config=args.config, **values)
     scenarios, _ = simulate.scenarios_from_args(namespace)
     if len(scenarios) != 1:

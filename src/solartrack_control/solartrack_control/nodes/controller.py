@@ -24,7 +24,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics, wire
-from solartrack_control import CONTROLLERS, layout
+from solartrack_control import controller_names, layout, parse_controller
 from solartrack_control.loop import ControlLoop, DEFAULT_LIMITS_RAD, fault_code, RESTART_AFTER_NS
 from solartrack_control.nodes.messages import CommandWriter, MeasurementReader, StateWriter
 from solartrack_ephemeris import trajectory
@@ -36,8 +36,11 @@ from solartrack_node.timing import TickStats
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-ALGORITHM = Param('algorithm', 'aadrc', 'Control law.', read_only=True,
-                  choices=tuple(CONTROLLERS))
+ALGORITHM = Param('algorithm', 'aadrc', 'Control law (or algorithm:preset, e.g. '
+                  'aadrc:service).', read_only=True, choices=controller_names())
+PRESET = Param('preset', '', "The algorithm's preset (docs/control.md): paper, service, ...; "
+               'empty: the service preset where the algorithm has one (aadrc: service), '
+               'else paper. The gain parameters default to it.', read_only=True)
 COMMON = [
     Param('trigger', 'measurement', 'Run a tick per measurement, or on a 1 kHz timer.',
           read_only=True, choices=('measurement', 'timer')),
@@ -68,9 +71,16 @@ class ControllerNode(Node):
 
     def __init__(self):
         super().__init__('controller')
-        algorithm = declare(self, [ALGORITHM])['algorithm']
-        self.spec = CONTROLLERS[algorithm]
-        self.defaults = self.spec.paper()
+        chosen = declare(self, [ALGORITHM, PRESET])
+        self.spec, preset = parse_controller(chosen['algorithm'])
+        algorithm = self.spec.name
+        if ':' in chosen['algorithm'] and chosen['preset'] and chosen['preset'] != preset:
+            raise ValueError(f'parameter preset={chosen["preset"]!r} contradicts '
+                             f'algorithm={chosen["algorithm"]!r}')
+        if ':' not in chosen['algorithm']:
+            preset = chosen['preset'] or self.spec.service_preset
+        self.preset = preset
+        self.defaults = self.spec.configure(preset)
         self.gain_params = dataclass_params(self.defaults, algorithm, _describe, STATE_CHANGING)
         self.params = COMMON + self.gain_params
         self.values = declare(self, self.params)
@@ -113,7 +123,7 @@ class ControllerNode(Node):
         self.diag.add('control loop', self.loop_status)
         self.diag.add('timing', self.timing_status)
         on_set(self, self.params, self.accept)
-        self.get_logger().info(f'{algorithm} controller, trigger {self.trigger}, '
+        self.get_logger().info(f'{algorithm} controller ({preset} preset), trigger {self.trigger}, '
                                f'{"realtime" if self.realtime else "sim time"}; waiting for '
                                'the reference trajectory')
 

@@ -19,6 +19,7 @@ to the plant), ``/diagnostics``, and in lockstep ``/clock``. Each tick is
   ``command_timeout_s`` -> zero torque. It too starts once its consumers are in.
 """
 
+import math
 import sys
 import threading
 import time
@@ -64,6 +65,9 @@ PARAMS = [
           read_only=True, low=0.0, high=1e6),
     Param('initial_position_rad', [], 'Start pose (azimuth, elevation); empty: the '
           'reference at the start. [rad]', read_only=True, kind='double_array'),
+    Param('start_offset_rad', [0.0, 0.0], 'The mount starts this far from the reference at '
+          'the start (azimuth, elevation), at rest: a recovery test (solartrack up '
+          '--start-offset-deg). [rad]', read_only=True, kind='double_array'),
     Param('command_timeout_s', 0.05, 'Realtime: no command for this long -> zero torque; '
           'shorter gaps hold the last command, as a driver holds its duty. [s]', low=1e-4,
           high=10.0),
@@ -87,6 +91,10 @@ class PlantNode(Node):
     def __init__(self):
         super().__init__('plant')
         self.values = v = declare(self, PARAMS)
+        offset = v['start_offset_rad']
+        if len(offset) != 2 or not all(math.isfinite(x) and abs(x) <= math.pi for x in offset):
+            raise ValueError(f'parameter start_offset_rad={offset!r}: must be two finite '
+                             'angles within [-pi, pi]')
         if len(v['initial_position_rad']) not in (0, 2):
             raise ValueError(f'parameter initial_position_rad={v["initial_position_rad"]!r}: '
                              'give two angles or none')
@@ -182,7 +190,8 @@ class PlantNode(Node):
                 self.problems.report('no_start_pose', 'the reference gives no pose at the start '
                                      f'({trajectory.STATUS_NAMES[status]}): waiting')
                 return
-            q0 = (self.follower.out[0], self.follower.out[1])
+            offset = v['start_offset_rad']
+            q0 = (self.follower.out[0] + offset[0], self.follower.out[1] + offset[1])
         self.plant = PlantLoop(self.setup, q0, self.dt_s, v['seed'], k_start)
         self.start_timer.cancel()
         self.get_logger().info(f'stepping from tick {k_start}, q0 = ({q0[0]:.6f}, '

@@ -159,17 +159,20 @@ def configure(point):
         A configuration class's error, naming the field and the value.
 
     """
-    from solartrack_control import CONTROLLERS
     from solartrack_sim import actuator as sa
     from solartrack_sim import cases as scases
     from solartrack_sim.chen import ChenConfig
     from solartrack_sim.wind import WindConfig
+    from solartrack_tools import engine
 
     sc = point.scenario
-    controller_config = CONTROLLERS[sc.controller].paper(**dict(point.controller_fields))
+    if point.controller_fields:
+        fields = dict(sc.controller_fields)
+        fields.update(point.controller_fields)
+        sc = dataclasses.replace(sc, controller_fields=tuple(fields.items()))
     setup = scases.plant_setup(sc.case, sc.sensor, sc.noise_std_rad)
     if not point.plant_fields:
-        return controller_config, setup
+        return engine.controller_config(sc, setup), setup
     configs = {section: getattr(setup, attr) for section, attr in PLANT_SECTIONS.items()}
     for section in PLANT_SECTIONS:
         fields = {k: v for s, k, v in point.plant_fields if s == section}
@@ -188,7 +191,7 @@ def configure(point):
     }
     setup = setup._replace(**{PLANT_SECTIONS[s]: c for s, c in configs.items()},
                            arrays=arrays)
-    return controller_config, setup
+    return engine.controller_config(sc, setup), setup
 
 
 def reference_table(point):
@@ -238,7 +241,7 @@ def assemble(point):
         Tables, configurations and packed arrays.
 
     """
-    from solartrack_control import CONTROLLERS
+    from solartrack_control import parse_controller
     from solartrack_tools import engine
 
     controller_config, setup = configure(point)
@@ -253,7 +256,8 @@ def assemble(point):
     arrays.update(setup.arrays)
     return engine.Assembly(sc, table, controller_config, setup.plant_config,
                            setup.actuator_config, setup.encoder_config, setup.chen_config,
-                           setup.wind_config, CONTROLLERS[sc.controller].kind_id, arrays)
+                           setup.wind_config, parse_controller(sc.controller)[0].kind_id,
+                           arrays)
 
 
 def flat_metrics(summary):

@@ -283,7 +283,7 @@ def _point(values, site, overrides):
         section, _, field = name.partition('.')
         if section in PLANT_SECTIONS:
             plant_fields.append((section, field, _tuples(value)))
-        elif section == scenario.controller:
+        elif section == scenario.controller.partition(':')[0]:
             if field in DERIVED:
                 if not (isinstance(value, list) and len(value) == 2):
                     _fail(name, value, 'must be a list of two numbers')
@@ -384,7 +384,7 @@ def parse(doc):
         param = {k: merged.get(k) for k in names}
         for name in config_axes:
             section = name.partition('.')[0]
-            applies = section in PLANT_SECTIONS or section == point.scenario.controller
+            applies = section in PLANT_SECTIONS or section == point.scenario.controller.partition(":")[0]
             param[name] = merged.get(name) if applies else None
         points.append(point)
         params.append(param)
