@@ -274,3 +274,133 @@ def test_pid_sampled_loop_matrix_reproduces_the_kernel():
             x = ad @ x + bd[:, 0] * out[axis]
             z = m @ z
             assert x[0] == pytest.approx(z[0], abs=1e-12)
+
+
+# ----------------------------------------------------------------------------------------------
+# The service design (docs/control.md, "The service design"), linearised the same way with what
+# the paper's loop leaves out: the mount's damping (known to the nominal model, or wrong by
+# 30 %), an inertia the model does not know (the test bed's payload), the window's lag (its
+# moving average) and the encoder (its quantisation as a bounded measurement error).
+
+def service_loop(kp, kd, la, lb, n_window, d_model, beta_model, d_plant, c_plant, g_plant):
+    """
+    One-sample transition of one axis of the service loop (reference 0, velocity clamp off).
+
+    Plant q'' = (g_plant q - c_plant q' + u) / d_plant with g_plant the gravity gradient
+    [N m/rad]; observer x_a' = x_b + la (y - x_a), x_b' = xi + u / d - beta x_b + lb (y - x_a);
+    control u = d (-kp x_a - kd_c x_b - xi) with kd_c = max(kd - beta, 0) (the kernel's law);
+    w = (x_b,k+1 - x_b,k) / h - u / d + beta (x_b,k + x_b,k+1) / 2 (Eq. (17) as a rate, the
+    known damping taken out). State [q, q', x_a, x_b, xi, w_k-1 .. w_k-N+1].
+    """
+    n = 5 + n_window - 1
+    pa, pb = _zoh(np.array([[0.0, 1.0], [g_plant / d_plant, -c_plant / d_plant]]),
+                  np.array([[0.0], [1.0 / d_plant]]))
+    oa, ob = _zoh(np.array([[-la, 1.0], [-lb, -beta_model]]),
+                  np.array([[la, 0.0, 0.0], [lb, 1.0, 1.0 / d_model]]))
+    kd_c = max(kd - beta_model, 0.0)
+    u = np.zeros(n)
+    u[2], u[3], u[4] = -d_model * kp, -d_model * kd_c, -d_model
+    y = np.zeros(n)
+    y[0] = 1.0
+    xi = np.zeros(n)
+    xi[4] = 1.0
+    xh = np.zeros((2, n))
+    xh[0, 2] = xh[1, 3] = 1.0
+    m = np.zeros((n, n))
+    m[0:2, 0:2] = pa
+    m[0:2, :] += np.outer(pb[:, 0], u)
+    xh_next = oa @ xh + np.outer(ob[:, 0], y) + np.outer(ob[:, 1], xi) + np.outer(ob[:, 2], u)
+    m[2:4, :] = xh_next
+    w = (xh_next[1] - xh[1]) / H - u / d_model + beta_model * 0.5 * (xh_next[1] + xh[1])
+    m[4, :] = w / n_window
+    m[4, 5:] += 1.0 / n_window
+    m[5, :] = w
+    for j in range(1, n_window - 1):
+        m[5 + j, 4 + j] = 1.0
+    return m
+
+
+SERVICE = sc.AadrcConfig.preset('service')
+SERVICE_N = SERVICE.window_samples
+S_L = (SERVICE.l_star[1][1], SERVICE.l_star[3][1])
+S_L0 = (SERVICE.l0[1][1], SERVICE.l0[3][1])
+GRAVITY_NM = M2 * GR * LCM2       # the paper plant's weight moment [N m]
+SUN_PATH_DEG = (-30.0, 0.0, 15.0, 30.0, 45.0, 60.0, 75.7, 90.0)
+
+
+def _test_bed():
+    from solartrack_sim import cases
+
+    setup = cases.plant_setup('test_bed')
+    known = setup.known_model()
+    p = setup.plant_config
+    d22 = (p.m2_kg * p.lcm2_m ** 2 + p.payload_kg * p.payload_distance_m ** 2 + p.iz2_kg_m2
+           + p.rotor_inertia_kg_m2[1])
+    weight = (p.m2_kg * p.lcm2_m + p.payload_kg * p.payload_distance_m) * p.gravity_m_s2
+    model = sc.NominalModel(**known)
+    return model, known['damping_nm_s_rad'][1], d22, weight
+
+
+def test_service_gains_follow_the_bandwidth_rule_and_clear_the_gravity_gradient():
+    kp, kd = SERVICE.k_t[1][1], SERVICE.k_t[1][3]
+    assert np.roots([1.0, kd, kp]) == pytest.approx([-20.0, -20.0], abs=1e-3)
+    assert np.roots([1.0, SERVICE.l_star[1][1], SERVICE.l_star[3][1]]) == pytest.approx(
+        [-120.0, -120.0], abs=1e-2)
+    # kp against the largest gravity gradient of the elevation, m2 gr lcm2 / d22 = 72.4 s^-2.
+    assert kp / _gamma(math.pi / 2) > 5.0
+
+
+@pytest.mark.parametrize('q2_deg', SUN_PATH_DEG)
+@pytest.mark.parametrize('l_gain', ['l_star', 'l0'])
+def test_service_design_is_stable_along_the_sun_path(q2_deg, l_gain):
+    q2 = math.radians(q2_deg)
+    kp, kd = _gains(SERVICE)
+    la, lb = S_L if l_gain == 'l_star' else S_L0
+    # Elevation with the gravity gradient; azimuth with its inertia at that elevation.
+    el = service_loop(kp, kd, la, lb, SERVICE_N, D22, 0.0, D22, 0.0,
+                      GRAVITY_NM * math.sin(q2))
+    az = service_loop(kp, kd, la, lb, SERVICE_N, _d11(q2), 0.0, _d11(q2), 0.0, 0.0)
+    for m in (el, az):
+        r = rho(m)
+        assert r < 1.0
+        # Every mode settles at least as fast as 10 1/s (the paper's loop: 0.013 1/s).
+        assert math.log(r) / H < -10.0
+
+
+@pytest.mark.parametrize('q2_deg', SUN_PATH_DEG)
+@pytest.mark.parametrize('damping_error', [0.7, 1.0, 1.3])
+def test_service_design_on_the_test_bed_is_stable_with_the_model_it_does_not_know(
+        q2_deg, damping_error):
+    # The model knows the rotor inertia and the damping (voltage-mode back-EMF and viscous);
+    # it does not know the payload's inertia and weight, and the damping may be 30 % off.
+    model, damping, d22_plant, weight = _test_bed()
+    kp, kd = _gains(SERVICE)
+    d = model.d22_kg_m2
+    m = service_loop(kp, kd, *S_L, SERVICE_N, d, damping / d, d22_plant,
+                     damping * damping_error, weight * math.sin(math.radians(q2_deg)))
+    assert rho(m) < 1.0
+
+
+def _l1_gain_from_the_encoder(m, steps=20000):
+    # Worst-case gain from a bounded measurement error to the true angle: the sum of |impulse
+    # response|, the error entering where the measurement does (the observer and nothing else).
+    # The measurement enters through column 0 (y = q): without the plant's own rows, that
+    # column is the response of the next state to a unit measurement error.
+    e = m[:, 0].copy()
+    e[0:2] = 0.0
+    total = 0.0
+    for _ in range(steps):
+        total += abs(e[0])
+        e = m @ e
+    return total
+
+
+def test_the_encoder_alone_keeps_the_service_loop_inside_the_band():
+    # Half a count of 1440 counts/rev, 0.125 deg, as a worst-case measurement error.
+    kp, kd = _gains(SERVICE)
+    half_count = math.pi / 1440.0
+    for q2_deg in (0.0, 45.0, 75.7):
+        q2 = math.radians(q2_deg)
+        m = service_loop(kp, kd, *S_L, SERVICE_N, D22, 0.0, D22, 0.0, GRAVITY_NM * math.sin(q2))
+        bound = _l1_gain_from_the_encoder(m) * half_count
+        assert bound < math.radians(0.5), math.degrees(bound)

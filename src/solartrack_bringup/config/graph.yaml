@@ -35,7 +35,7 @@ plant:
 
 controller:
   ros__parameters:
-    algorithm: aadrc           # aadrc | assc | ladrc | pid
+    algorithm: aadrc:service   # aadrc | assc | ladrc | pid, optionally :preset (aadrc = the paper)
     trigger: measurement       # a tick per /joint_states message | timer
     stale_after_s: 0.05        # older or missing measurements -> the safe command [s]
     restart_after_s: 0.1       # good again after a longer fault: state restarted [s]

@@ -27,6 +27,7 @@ from launch.conditions import IfCondition, UnlessCondition
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
+from solartrack_control import controller_names
 
 
 def generate_launch_description():
@@ -61,8 +62,10 @@ def generate_launch_description():
         DeclareLaunchArgument('mode', default_value='realtime',
                               choices=['realtime', 'lockstep'],
                               description='lockstep: the plant publishes /clock'),
-        DeclareLaunchArgument('controller', default_value='aadrc',
-                              choices=['aadrc', 'assc', 'ladrc', 'pid']),
+        DeclareLaunchArgument('controller', default_value='aadrc:service',
+                              choices=list(controller_names()),
+                              description='algorithm or algorithm:preset; plain aadrc is the '
+                              "paper's configuration, aadrc:service the service design"),
         DeclareLaunchArgument('case', default_value='undisturbed',
                               choices=['undisturbed', 'disturbed', 'test_bed']),
         DeclareLaunchArgument('duration_s', default_value='0.0',

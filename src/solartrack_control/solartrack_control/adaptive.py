@@ -128,7 +128,7 @@ INNOVATION_RESET_DEFAULT_RAD = 0.02
 SERVICE_BANDWIDTH_RAD_S = 20.0
 SERVICE_OBSERVER_BANDWIDTH_RAD_S = 120.0
 SERVICE_OBSERVER_START_RAD_S = 200.0
-SERVICE_WINDOW_S = 0.05
+SERVICE_WINDOW_S = 0.1
 SERVICE_APPROACH_RATE_RAD_S = 1.0
 SERVICE_XI_MAX_RAD_S2 = 150.0
 
@@ -468,7 +468,7 @@ class AadrcConfig:
             ``'l_star_printed'`` (L* = L(0) = the printed matrix, no adaptation) or
             ``'l_star_formula'`` (L* = l1 [2 zeta wn, wn^2] = [4, 140] as the printed formula
             says; unstable in the loop) or ``'service'`` (the service design of docs/control.md:
-            K^T and L* from the bandwidths w_c = 20 and w_o = 120 rad/s, a 50 ms window, the
+            K^T and L* from the bandwidths w_c = 20 and w_o = 120 rad/s, a 0.1 s window, the
             approach rate bounded at 1 rad/s; pass ``model=`` with what is known of the mount).
         **overrides
             Fields to change.

@@ -1,7 +1,8 @@
 """
 The controller node: the adaptive ADRC (or ASSC, LADRC, PID) at 1 kHz on ``/joint_states``.
 
-``ros2 run solartrack_control controller --ros-args -p algorithm:=aadrc``
+``ros2 run solartrack_control controller --ros-args -p algorithm:=aadrc:service`` (the
+default; ``algorithm:=aadrc`` is the paper's configuration, docs/control.md)
 
 Subscribes ``/joint_states`` (sensor_msgs/JointState, measured angles) and the latched
 ``/solartrack/reference_trajectory``; publishes ``/effort_controller/commands``
@@ -36,11 +37,12 @@ from solartrack_node.timing import TickStats
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-ALGORITHM = Param('algorithm', 'aadrc', 'Control law (or algorithm:preset, e.g. '
-                  'aadrc:service).', read_only=True, choices=controller_names())
-PRESET = Param('preset', '', "The algorithm's preset (docs/control.md): paper, service, ...; "
-               'empty: the service preset where the algorithm has one (aadrc: service), '
-               'else paper. The gain parameters default to it.', read_only=True)
+ALGORITHM = Param('algorithm', 'aadrc:service', 'Controller, named as on the command line: '
+                  'algorithm or algorithm:preset; plain aadrc is the paper preset '
+                  '(docs/control.md).', read_only=True, choices=controller_names())
+PRESET = Param('preset', '', "Preset of the algorithm (paper, service, ...), instead of "
+               "the name's; empty: the name's. The gain parameters default to it.",
+               read_only=True)
 COMMON = [
     Param('trigger', 'measurement', 'Run a tick per measurement, or on a 1 kHz timer.',
           read_only=True, choices=('measurement', 'timer')),
@@ -77,8 +79,7 @@ class ControllerNode(Node):
         if ':' in chosen['algorithm'] and chosen['preset'] and chosen['preset'] != preset:
             raise ValueError(f'parameter preset={chosen["preset"]!r} contradicts '
                              f'algorithm={chosen["algorithm"]!r}')
-        if ':' not in chosen['algorithm']:
-            preset = chosen['preset'] or self.spec.service_preset
+        preset = chosen['preset'] or preset
         self.preset = preset
         self.defaults = self.spec.configure(preset)
         self.gain_params = dataclass_params(self.defaults, algorithm, _describe, STATE_CHANGING)
