@@ -21,6 +21,7 @@ import sys
 import time
 
 from solartrack_tools import recovery
+from solartrack_tools.errors import EngineError
 
 CONTROLLERS = ('aadrc', 'aadrc:service', 'assc', 'ladrc', 'pid')
 OFFSETS = [(0, 0.0)] + [(axis, o) for axis in (0, 1) for o in (0.05, -0.05, 0.3, -0.3, 1.0,
@@ -40,11 +41,18 @@ def main(argv=None):
         for case in ('undisturbed', 'disturbed'):
             for start_h in (8.0, 12.0):
                 worst = [0.0, 0.0, 0.0, -math.inf, 0.0]
+                diverged = []
                 for axis, offset in OFFSETS:
                     o = [0.0, 0.0]
                     o[axis] = offset
-                    r = recovery.run(controller, case, start_h, tuple(o),
-                                     duration_s=args.seconds)
+                    try:
+                        r = recovery.run(controller, case, start_h, tuple(o),
+                                         duration_s=args.seconds)
+                    except EngineError:
+                        # The plant's integration failed (issue 18: the 1 ms RK4 on a stiff
+                        # term under a saturated command); reported, not hidden.
+                        diverged.append(f'{"az" if axis == 0 else "el"} {offset:+.2f} rad')
+                        continue
                     row = [r.in_band_s, r.overshoot, r.saturated_until_s,
                            math.degrees(r.farthest_rad - abs(offset)),
                            math.degrees(max(r.max_error_after_rad))]
@@ -52,7 +60,8 @@ def main(argv=None):
                         print(f'  {controller:12s} {case:11s} {start_h:5.1f} axis {axis} '
                               f'{offset:+.2f} rad: ' + _cells(row))
                     worst = [max(a, b) for a, b in zip(worst, row)]
-                print(f'{controller:14s} {case:11s} {start_h:5.1f} ' + _cells(worst),
+                note = f'  plant diverged from: {", ".join(diverged)}' if diverged else ''
+                print(f'{controller:14s} {case:11s} {start_h:5.1f} ' + _cells(worst) + note,
                       flush=True)
     print(f'({time.perf_counter() - t0:.0f} s)', file=sys.stderr)
 

@@ -1,9 +1,10 @@
 # The main job of `make demo` (scripts/demo.sh): the paper's scenario (config/paper.yaml)
 # across solar noon, where the azimuth turns fastest and gravity on the elevation axis peaks.
-# The live graph runs the adaptive ADRC in the disturbed case over this window; the offline
-# engine runs the four controllers in both cases over the same window, logged at 10 Hz.
+# The live graph runs the adaptive ADRC's service preset in the disturbed case over this window;
+# the offline engine runs both AADRC presets (aadrc is the paper's) and the three baselines in
+# both cases over the same window, logged at 10 Hz.
 simulate:
-  controller: [aadrc, assc, ladrc, pid]
+  controller: [aadrc, "aadrc:service", assc, ladrc, pid]
   case: [undisturbed, disturbed]
   start: "11:59"
   end: "12:01"

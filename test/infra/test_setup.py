@@ -186,7 +186,8 @@ def test_constraints_are_the_frozen_closure_of_the_venv(repo_root, tmp_path):
 @pytest.mark.slow
 def test_demo_runs(repo_root, ros_env, tmp_path):
     # The main job end to end on a 12 s window (12:00 to 12:00.2; the README's runs two
-    # minutes): the live graph recorded, the offline runs, the report of all nine bags.
+    # minutes): the live graph (the service preset) recorded, the offline runs of both AADRC
+    # presets and the baselines, the report of all eleven bags.
     env = dict(ros_env, SOLARTRACK_DEMO_OUT=str(tmp_path / 'demo'),
                SOLARTRACK_DEMO_START='12:00', SOLARTRACK_DEMO_END='12:00.2')
     result = subprocess.run([os.path.join(repo_root, 'scripts', 'demo.sh')], env=env,
@@ -197,13 +198,13 @@ def test_demo_runs(repo_root, ros_env, tmp_path):
     assert (report / 'index.html').is_file() and (report / 'metrics.csv').is_file()
     assert len(list(report.glob('fig*.png'))) == 9
     rows = (report / 'metrics.csv').read_text().splitlines()
-    assert len(rows) == 1 + 1 + 8
-    graph = [row for row in rows if 'graph-aadrc-disturbed' in row]
-    offline = [row for row in rows if '/offline/aadrc-disturbed,' in row]
+    assert len(rows) == 1 + 1 + 10
+    graph = [row for row in rows if 'graph-aadrc-service-disturbed' in row]
+    offline = [row for row in rows if '/offline/aadrc-service-disturbed,' in row]
     assert len(graph) == len(offline) == 1
     # The graph's metrics row equals the engine's, number for number.
     assert graph[0].split(',')[3:] == offline[0].split(',')[3:]
-    summary = tmp_path / 'demo' / 'graph-aadrc-disturbed.run' / 'summary.json'
+    summary = tmp_path / 'demo' / 'graph-aadrc-service-disturbed.run' / 'summary.json'
     assert summary.is_file()
 
 

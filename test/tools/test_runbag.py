@@ -260,7 +260,10 @@ def test_shipped_config_files_are_valid_scenarios():
         simulate.add_arguments(parser)
         args = parser.parse_args(['--config', str(REPO / 'config' / name), '--out', 'x'])
         scenarios, decimations = simulate.scenarios_from_args(args)
-        assert len(scenarios) == 8 and {s.controller for s in scenarios} == {
-            'aadrc', 'assc', 'ladrc', 'pid'}
+        controllers = {'aadrc', 'assc', 'ladrc', 'pid'}
+        if name == 'demo.yaml':
+            controllers.add('aadrc:service')   # both AADRC presets (docs/control.md 5.3)
+        assert len(scenarios) == 2 * len(controllers)
+        assert {s.controller for s in scenarios} == controllers
         assert (scenarios[0].start_h, scenarios[0].end_h) == window
         assert set(decimations.values()) == {1}

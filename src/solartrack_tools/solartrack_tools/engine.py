@@ -167,7 +167,7 @@ class Scenario:
         try:
             controller_config(self)
         except (ControlError, TypeError) as error:
-            raise ScenarioError(f'{self.controller}: {error}') from None
+            raise ScenarioError(str(error)) from None
         _choice('sensor', self.sensor, SENSORS)
         _choice('algorithm', self.algorithm, ('cooper', 'spa'))
         _choice('night', self.night, ('follow', 'stow'))

@@ -37,10 +37,11 @@ PAPER_CASES = ('undisturbed', 'disturbed')
 OTHER_CASE = 'other'
 
 #: Preferred order of controllers in tables and legends.
-CONTROLLER_ORDER = ('aadrc', 'assc', 'ladrc', 'pid')
+CONTROLLER_ORDER = ('aadrc', 'aadrc:service', 'assc', 'ladrc', 'pid')
 
 #: Names the paper gives the controllers.
-CONTROLLER_NAMES = {'aadrc': 'AADRC', 'assc': 'ASSC', 'ladrc': 'LADRC', 'pid': 'PID'}
+CONTROLLER_NAMES = {'aadrc': 'AADRC', 'aadrc:service': 'AADRC service', 'assc': 'ASSC',
+                    'ladrc': 'LADRC', 'pid': 'PID'}
 
 NS_PER_H = 3_600_000_000_000
 
