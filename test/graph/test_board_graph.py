@@ -12,7 +12,8 @@ board's clock steps on each command, so the runs are deterministic.
   engine (the simulated plant) gives for the same window;
 - the test_bed case through the board's voltage-mode driver (``drive:=duty``, no back-EMF
   compensation: the engine's test_bed model of the paper's PWM drive) within one count of the
-  engine's settled band for that case;
+  engine's settled band for that case, with the PID and with the AADRC's service preset (in the
+  paper's band);
 - injected faults (corrupted bytes both ways, dropped frames, garbage, a disconnect) are
   detected and counted, the board's watchdog trips while the link is down and the bridge
   re-enables it when the link returns; every frame either side accepted is one the other side
@@ -88,6 +89,23 @@ def test_test_bed_case_through_the_pwm_drive_as_the_engine(run_up):
     settled = [math.degrees(v) for v in run.summary['settled']['error_max_abs_rad']]
     engine = _engine_settled_deg('pid', 'test_bed', 10.0, 5.0)
     print('settled max error az/el [deg]: board', settled, 'engine', engine)
+    assert all(b <= e + COUNT_DEG for b, e in zip(settled, engine))
+
+
+def test_service_preset_on_the_test_bed_through_the_pwm_drive(run_up):
+    # The AADRC's service preset (docs/control.md 5.3) on the test_bed case behind the board's
+    # voltage-mode driver: `up` gives it the known model of that drive (rotor inertia, viscous
+    # and back-EMF damping), as the engine does for the test_bed case. Inside the paper's band
+    # after settling, and within one count of the engine.
+    run = run_up('--plant', 'board', '--controller', 'aadrc:service', '--case', 'test_bed',
+                 '--start', '12:00', '--duration', '20', '--settle', '10',
+                 '--param', 'stm32_bridge.drive=duty', record=False)
+    assert run.returncode == 0, run.explain()
+    _check_clean_link(run, 20000)
+    settled = [math.degrees(v) for v in run.summary['settled']['error_max_abs_rad']]
+    engine = _engine_settled_deg('aadrc:service', 'test_bed', 20.0, 10.0)
+    print('settled max error az/el [deg]: board', settled, 'engine', engine)
+    assert max(settled) < PAPER_BAND_DEG
     assert all(b <= e + COUNT_DEG for b, e in zip(settled, engine))
 
 

@@ -1,20 +1,19 @@
 """
 A realtime graph at 1 kHz on the wall clock tracks within the paper's band (issue 7, item 3).
 
-60 s of the paper's scenario from 11:00 with the adaptive ADRC (no recorder: on two cores it
-takes a third of a core, docs/graph.md "Measured"): after
-the first 20 s the tracking error stays within the paper's 0.5 deg band (Section 4.3,
+60 s of the paper's scenario from 11:00 with the adaptive ADRC's service preset (what the live
+graph runs; no recorder: on two cores it takes a third of a core, docs/graph.md "Measured"):
+after the first 20 s the tracking error stays within the paper's 0.5 deg band (Section 4.3,
 "absolute bounds around 0.5 degrees"), and at most 20 % of the controller's ticks miss their
 deadline (a command that left later than one period after its measurement; the figures
 measured here are 4-9 %, docs/graph.md). The measured figures are printed.
 
-One rerun on failure (pytest-rerunfailures): a stall of a few hundred milliseconds in the
-first second (seen once in a fresh-clone CI run on an idle machine: the controller took no
-measurement for 0.3 s, the plant fell back to zero torque and the elevation dropped 1 rad)
-is a wall-clock event; what it exposes is that the AADRC does not recover from a large
-elevation error (offline: from 0.3 rad it goes to -62 deg and creeps back at about 1 deg/s,
-where the PID recovers in a second; noted for the controller and for the supervisor's
-reference bridges of issue 11). Two failures in a row fail the suite.
+No rerun. The test used to rerun once: a stall of a few hundred milliseconds in the first
+second (seen once in a fresh-clone CI run: the controller took no measurement for 0.3 s, the
+plant fell back to zero torque and the elevation dropped 1 rad) left the paper preset's AADRC
+creeping back for minutes. The service preset is back inside the band within 1.2 s from 1 rad
+off on either axis, which test/tools/test_recovery.py checks deterministically offline, so
+such a stall now costs about a second of the 20 s this test leaves for the start.
 """
 
 import json
@@ -49,10 +48,9 @@ def _wait_for_idle_cpu(minimum=0.85, timeout_s=60.0):
     return idle
 
 
-@pytest.mark.flaky(reruns=1, reruns_delay=5)
 def test_sixty_seconds_realtime_stay_in_the_paper_band(run_up):
     print(f'CPU idle before the run: {_wait_for_idle_cpu():.0%}')
-    run = run_up('--controller', 'aadrc', '--case', 'undisturbed', '--mode', 'realtime',
+    run = run_up('--controller', 'aadrc:service', '--case', 'undisturbed', '--mode', 'realtime',
                  '--start', '11:00', '--duration', '60', '--settle', '20', timeout=300,
                  record=False)
     assert run.returncode == 0, run.explain()

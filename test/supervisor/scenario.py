@@ -38,16 +38,18 @@ MODES_OUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                     reliability=ReliabilityPolicy.RELIABLE)
 WIND_PERIOD_S = 0.1
-#: Controller and plant case of the scripted day in lockstep: the LADRC on the paper's
-#: undisturbed plant. The AADRC there (or on the disturbed plant) leaves the elevation up to
-#: 5 deg off for many seconds after a bridge: its disturbance fit has no integral action and
-#: the offset decays by one encoder count (0.25 deg) a second, so no band can be checked
-#: after a return to TRACK within a test (measured, docs/operations.md).
-LOCKSTEP = ('ladrc', 'undisturbed')
-#: ... and in realtime: the AADRC on the disturbed plant. The LADRC's overshoot through the
-#: stow bridge to pi/2 reached the controller's accepted elevation range on the wall clock of
-#: a loaded 2-core machine (measured 1.86 rad): a controller fault, the mount over the top.
-REALTIME = ('aadrc', 'disturbed')
+#: Controller and plant case of the supervisor's graphs by default: the graph's own default,
+#: the AADRC's service preset (docs/control.md 5.3), on the paper's undisturbed plant. The
+#: paper preset of the AADRC left the elevation up to 5 deg off for many seconds after a bridge
+#: (its slow pole), so the supervisor's tests used the LADRC until issue 17.
+LOCKSTEP = ('aadrc:service', 'undisturbed')
+#: The scripted lockstep day runs with each of these (test_supervisor_graph.py).
+LOCKSTEP_DAYS = (('aadrc:service', 'undisturbed'), ('aadrc:service', 'disturbed'),
+                 ('ladrc', 'undisturbed'))
+#: ... and in realtime: the AADRC's service preset on the disturbed plant. The LADRC's
+#: overshoot through the stow bridge to pi/2 reached the controller's accepted elevation range
+#: on the wall clock of a loaded 2-core machine (measured 1.86 rad): a controller fault.
+REALTIME = ('aadrc:service', 'disturbed')
 WIND_LEAD_S = 3.0
 
 #: Supervisor parameters of the scripted day: short windows so that a day fits in seconds.
@@ -376,9 +378,9 @@ def child_pid(parent_pid, module):
     raise LookupError(module)
 
 
-def start_graph(env, bag, mode, duration_s, extra=(), start='12:00'):
+def start_graph(env, bag, mode, duration_s, extra=(), start='12:00', run=None):
     """Start solartrack up with the supervisor; return the Popen."""
-    controller, case = LOCKSTEP if mode == 'lockstep' else REALTIME
+    controller, case = run or (LOCKSTEP if mode == 'lockstep' else REALTIME)
     command = [os.path.join(os.path.dirname(sys.executable), 'solartrack'), 'up', '--quiet',
                '--supervisor', '--mode', mode, '--controller', controller, '--case', case,
                '--start', start, '--duration', str(duration_s), '--record', str(bag)]

@@ -175,12 +175,13 @@ def check_recovery(states, modes, t0_ns, until_s):
     return worst
 
 
-def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path):
+@pytest.mark.parametrize('run', sc.LOCKSTEP_DAYS, ids=lambda r: '-'.join(r))
+def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path, run):
     phases = [(3.0, 1.0), (17.0, 2.0), (2.0, 50.0)]
     duration_s = DAY_S
     speeds = sc.gust_series(phases)
     bag = str(tmp_path / 'bag')
-    process = sc.start_graph(ros_env, bag, 'lockstep', duration_s)
+    process = sc.start_graph(ros_env, bag, 'lockstep', duration_s, run=run)
     operator = sc.Operator(rclpy_context, True)
     events = [
         (3.0, 'manual_while_stowed', sc.after_mode('STOW', 1, lambda op: op.call(

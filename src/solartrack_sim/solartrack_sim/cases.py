@@ -53,7 +53,7 @@ class PlantSetup(NamedTuple):
         """Return whether the wind acts."""
         return self.wind_config is not None
 
-    def known_model(self):
+    def known_model(self, drive=None):
         """
         Return what a tracker builder knows of this mount beyond Table 1, as model fields.
 
@@ -63,13 +63,24 @@ class PlantSetup(NamedTuple):
         ``rotor_inertia_kg_m2`` and ``damping_nm_s_rad`` (the service preset,
         docs/control.md); the payload, the Coulomb friction and the wind stay unknown.
 
+        Parameters
+        ----------
+        drive : {None, 'torque', 'voltage'}
+            The drive behind the controller: None, the setup's own; ``'torque'``, a current
+            loop (a board's default drive: no back-EMF damping); ``'voltage'``, the test bed's
+            voltage-mode driver (a board's PWM duty drive: back-EMF damping).
+
         Returns
         -------
         dict
             ``{'rotor_inertia_kg_m2': (az, el), 'damping_nm_s_rad': (az, el)}``.
 
         """
-        driven = sa.with_back_emf(self.plant_config, self.actuator_config)
+        if drive not in (None, 'torque', 'voltage'):
+            raise ConfigError(f'drive={drive!r} must be None, torque or voltage')
+        actuator = {None: self.actuator_config, 'torque': ActuatorConfig.paper(),
+                    'voltage': ActuatorConfig.test_bed()}[drive]
+        driven = sa.with_back_emf(self.plant_config, actuator)
         return {'rotor_inertia_kg_m2': tuple(float(v) for v in
                                              self.plant_config.rotor_inertia_kg_m2),
                 'damping_nm_s_rad': tuple(float(v) for v in driven.viscous_nm_s_rad)}

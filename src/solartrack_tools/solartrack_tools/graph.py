@@ -140,7 +140,7 @@ def _flat(value):
     return value
 
 
-def controller_parameters(scenario, plant='sim'):
+def controller_parameters(scenario, plant='sim', drive=None):
     """
     Return the controller node's parameters for a scenario: algorithm, preset and fields.
 
@@ -148,7 +148,9 @@ def controller_parameters(scenario, plant='sim'):
     a preset that takes the mount's known model, the model's rotor inertia and damping (those
     of the case, in voltage mode behind a board) are passed as ``<algorithm>.<field>``, so the
     node runs exactly the configuration :func:`solartrack_tools.engine.controller_config`
-    builds offline.
+    builds offline. Behind a board the drive decides the damping: ``drive`` None is the
+    bridge's default current loop (torque: no back-EMF), ``'duty'`` its PWM drive (voltage:
+    the back-EMF damping is known too).
     """
     from solartrack_control import parse_controller
     from solartrack_sim import cases as scases
@@ -157,9 +159,10 @@ def controller_parameters(scenario, plant='sim'):
     params = {'algorithm': spec.name, 'preset': preset}
     fields = dict(scenario.controller_fields)
     if preset in spec.model_presets and 'model' not in fields:
-        setup = scases.plant_setup(scenario.case, scenario.sensor,
-                                   drive='case' if plant == 'sim' else 'voltage')
-        for name, value in setup.known_model().items():
+        setup = scases.plant_setup(scenario.case, scenario.sensor)
+        known = setup.known_model(None if plant == 'sim' else
+                                  ('voltage' if drive == 'duty' else 'torque'))
+        for name, value in known.items():
             params[f'{spec.name}.model.{name}'] = _flat(value)
     for name, value in fields.items():
         params[f'{spec.name}.{name}'] = _flat(value)

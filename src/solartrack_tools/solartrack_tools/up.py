@@ -72,7 +72,8 @@ def add_arguments(parser):
                         help='change one controller configuration field (repeatable; VALUE '
                              'is YAML), e.g. aadrc.window_s=0.1')
     parser.add_argument('--start-offset-deg', metavar='AZ,EL',
-                        help='start the mount this far from the reference (default 0,0) [deg]')
+                        help='start the mount this far from the reference (default 0,0; a negative '
+                             'first value as --start-offset-deg=-2,0) [deg]')
     parser.add_argument('--case', help='undisturbed|disturbed|test_bed (default undisturbed)')
     parser.add_argument('--start', help='start, HH:MM local solar time on day 93 (default 08:00)')
     parser.add_argument('--end', help='end, HH:MM (default: --start plus --duration, else 20:00)')
@@ -233,6 +234,11 @@ class _Usage:
             self.rss_max_mb[name] = max(self.rss_max_mb.get(name, 0.0), rss_kb / 1024.0)
 
 
+def given_keys(items):
+    """Return the NODE.NAME keys of --param items."""
+    return {item.partition('=')[0] for item in items}
+
+
 def _apply_params(the_plan, items):
     """Set ``NODE.NAME=VALUE`` overrides in the plan (refused by name when malformed)."""
     import yaml
@@ -251,6 +257,17 @@ def _apply_params(the_plan, items):
         except yaml.YAMLError:
             raise ArgumentError('--param', f'{item!r}: the value is not YAML') from None
         the_plan.node(node).parameters[name] = value
+    # Behind a board's PWM drive the controller's known model has the back-EMF damping too
+    # (graph.controller_parameters), unless the model is given here.
+    if 'stm32_bridge' in names and the_plan.node('stm32_bridge').parameters.get(
+            'drive') == 'duty':
+        from solartrack_tools import graph
+
+        controller = the_plan.node('controller').parameters
+        for name, value in graph.controller_parameters(the_plan.scenario, 'board',
+                                                       'duty').items():
+            if '.model.' in name and f'controller.{name}' not in given_keys(items):
+                controller[name] = value
     # The supervisor's stow azimuth is the middle of its cable wrap: the sun's azimuth branch
     # follows it unless the sun reference's own is given (graph.SUPERVISOR_STOW_AZIMUTH_RAD).
     given = {item.partition('=')[0] for item in items}
