@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 import pytest
-import test_stability as ts
 from solartrack_tools import recovery
+import test_stability as ts
 
 START_H = 11.0
 AT_S = (1.0, 5.0, 10.0, 20.0)

@@ -1,6 +1,8 @@
 """
-Presets where a controller is chosen (issue 17, item 4): the engine, the graph's plan, the
-controller node's parameters and the command lines build the same configuration.
+Presets where a controller is chosen (issue 17, item 4).
+
+The engine, the graph's plan, the controller node's parameters and the command lines build the
+same configuration.
 
 The node's side is reproduced with solartrack_node.params, the functions the node builds its
 configuration with, from the parameters the plan gives it (no ROS process).
@@ -17,7 +19,7 @@ from solartrack_tools.errors import ArgumentError, ScenarioError
 
 
 def _node_config(params):
-    """What the controller node builds from its parameters (nodes/controller.py)."""
+    """Build what the controller node builds from its parameters (nodes/controller.py)."""
     spec, preset = sc.parse_controller(params['algorithm'])
     preset = params.get('preset') or preset
     defaults = spec.configure(preset)

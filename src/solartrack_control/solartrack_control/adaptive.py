@@ -37,8 +37,13 @@ import scipy.integrate
 import scipy.linalg
 from solartrack_control import _checks, gains, layout, windowed_ls
 from solartrack_control.errors import ConfigError, GainError, MeasurementError
-from solartrack_control.model import (inertia, MODEL_DAMPING, N_MODEL_PARAMS, NominalModel,
-                                      U_MAX_DEFAULT_NM)
+from solartrack_control.model import (
+    inertia,
+    MODEL_DAMPING,
+    N_MODEL_PARAMS,
+    NominalModel,
+    U_MAX_DEFAULT_NM,
+)
 
 # ----------------------------------------------------------------------------------------------
 # Params layout (float64), packed once from the configuration.

@@ -84,7 +84,7 @@ class NominalModel:
 
     @property
     def is_paper(self):
-        """True when nothing beyond Table 1 is known (no rotor inertia, no damping)."""
+        """Return True when nothing beyond Table 1 is known (no rotor inertia, no damping)."""
         return not any(self.rotor_inertia_kg_m2) and not any(self.damping_nm_s_rad)
 
     @property

@@ -49,8 +49,8 @@ def parse_sets(items, controllers):
         algorithm -> {field: value}.
 
     """
-    import yaml
     from solartrack_control import CONTROLLERS
+    import yaml
 
     algorithms = {name.partition(':')[0] for name in controllers}
     out = {}

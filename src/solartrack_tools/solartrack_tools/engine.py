@@ -25,10 +25,10 @@ from typing import NamedTuple, Optional
 
 import numba
 import numpy as np
-from solartrack_control import NominalModel, parse_controller
 from solartrack_control import layout as cl
-from solartrack_control.errors import ControlError
+from solartrack_control import NominalModel, parse_controller
 from solartrack_control.adaptive import adaptive_kernel
+from solartrack_control.errors import ControlError
 from solartrack_control.ladrc import ladrc_kernel
 from solartrack_control.pid import pid_kernel
 from solartrack_ephemeris import kernel as ek
@@ -123,6 +123,7 @@ class Scenario:
     plain ``algorithm`` is its paper preset, and ``algorithm:paper`` is normalised to it. A
     preset that takes the mount's known model (the AADRC's ``service``) gets the case's
     (:meth:`solartrack_sim.cases.PlantSetup.known_model`) unless a ``model`` field is given.
+
     """
 
     controller: str = 'aadrc'
@@ -233,8 +234,9 @@ class Scenario:
 
 def controller_config(scenario, setup=None):
     """
-    Build the controller configuration of a scenario: its preset, the mount's known model where
-    the preset takes one, and its fields.
+    Build the controller configuration of a scenario.
+
+    Its preset, the mount's known model where the preset takes one, and its fields.
 
     Parameters
     ----------

@@ -134,10 +134,12 @@ def run_metadata(scenario, mode, layout, duration_s):
 
 
 def _flat(value):
-    if isinstance(value, (tuple, list)):
-        return [float(x) for v in value for x in (_flat(v) if isinstance(v, (tuple, list))
-                                                   else [v])]
-    return value
+    if not isinstance(value, (tuple, list)):
+        return value
+    out = []
+    for v in value:
+        out.extend(_flat(v) if isinstance(v, (tuple, list)) else [float(v)])
+    return out
 
 
 def controller_parameters(scenario, plant='sim', drive=None):

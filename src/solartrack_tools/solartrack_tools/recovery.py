@@ -38,7 +38,7 @@ class Recovery(NamedTuple):
 
     @property
     def farthest_rad(self):
-        """Largest distance from the reference over the run, on any axis. [rad]"""
+        """Return the largest distance from the reference over the run, on any axis [rad]."""
         return max(self.max_error_rad)
 
 
@@ -87,8 +87,8 @@ def run(controller, case='undisturbed', start_h=8.0, offset_rad=(0.0, 0.0), dura
         assembly = engine.assemble(scenario)
         initial = engine.initial_state(assembly)
         q_ref = initial.x[:2] - np.asarray(scenario.start_offset_rad)
-        ctl = parse_controller(scenario.controller)[0].init_state(assembly.controller_config,
-                                                                 q_ref)
+        spec = parse_controller(scenario.controller)[0]
+        ctl = spec.init_state(assembly.controller_config, q_ref)
         initial.ctl[:] = ctl
         result = engine.run(assembly, initial=initial)
     elif controller_start == 'measurement':

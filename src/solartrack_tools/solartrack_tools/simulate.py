@@ -20,11 +20,12 @@ import time
 from solartrack_tools.errors import ArgumentError as _ArgError
 
 
-
 def _controller_names():
     from solartrack_control import controller_names
 
     return controller_names()
+
+
 CASE_NAMES = ('undisturbed', 'disturbed', 'test_bed')
 
 
@@ -49,8 +50,8 @@ def add_arguments(parser):
                         help='change one controller configuration field (repeatable; VALUE '
                              'is YAML), e.g. aadrc.window_s=0.1')
     parser.add_argument('--start-offset-deg', metavar='AZ,EL',
-                        help='start the mount this far from the reference (default 0,0; a negative '
-                             'first value as --start-offset-deg=-2,0) [deg]')
+                        help='start the mount this far from the reference (default 0,0; a '
+                             'negative first value as --start-offset-deg=-2,0) [deg]')
     parser.add_argument('--case',
                         help='undisturbed|disturbed|test_bed, or a comma-separated list '
                              '(default undisturbed)')

@@ -72,8 +72,8 @@ def add_arguments(parser):
                         help='change one controller configuration field (repeatable; VALUE '
                              'is YAML), e.g. aadrc.window_s=0.1')
     parser.add_argument('--start-offset-deg', metavar='AZ,EL',
-                        help='start the mount this far from the reference (default 0,0; a negative '
-                             'first value as --start-offset-deg=-2,0) [deg]')
+                        help='start the mount this far from the reference (default 0,0; a '
+                             'negative first value as --start-offset-deg=-2,0) [deg]')
     parser.add_argument('--case', help='undisturbed|disturbed|test_bed (default undisturbed)')
     parser.add_argument('--start', help='start, HH:MM local solar time on day 93 (default 08:00)')
     parser.add_argument('--end', help='end, HH:MM (default: --start plus --duration, else 20:00)')

@@ -40,7 +40,7 @@ from trajectory_msgs.msg import JointTrajectory
 ALGORITHM = Param('algorithm', 'aadrc:service', 'Controller, named as on the command line: '
                   'algorithm or algorithm:preset; plain aadrc is the paper preset '
                   '(docs/control.md).', read_only=True, choices=controller_names())
-PRESET = Param('preset', '', "Preset of the algorithm (paper, service, ...), instead of "
+PRESET = Param('preset', '', 'Preset of the algorithm (paper, service, ...), instead of '
                "the name's; empty: the name's. The gain parameters default to it.",
                read_only=True)
 COMMON = [
@@ -124,7 +124,8 @@ class ControllerNode(Node):
         self.diag.add('control loop', self.loop_status)
         self.diag.add('timing', self.timing_status)
         on_set(self, self.params, self.accept)
-        self.get_logger().info(f'{algorithm} controller ({preset} preset), trigger {self.trigger}, '
+        self.get_logger().info(f'{algorithm} controller ({preset} preset), trigger '
+                               f'{self.trigger}, '
                                f'{"realtime" if self.realtime else "sim time"}; waiting for '
                                'the reference trajectory')
 

@@ -384,7 +384,8 @@ def parse(doc):
         param = {k: merged.get(k) for k in names}
         for name in config_axes:
             section = name.partition('.')[0]
-            applies = section in PLANT_SECTIONS or section == point.scenario.controller.partition(":")[0]
+            algorithm = point.scenario.controller.partition(':')[0]
+            applies = section in PLANT_SECTIONS or section == algorithm
             param[name] = merged.get(name) if applies else None
         points.append(point)
         params.append(param)
