@@ -73,11 +73,13 @@ def _parse_params(items):
 
 
 def _controller_config(name, recorded_name, recorded_config, overrides):
-    from solartrack_control.api import CONTROLLERS
-    if name not in CONTROLLERS:
-        raise ArgumentError('--controller', f'{name!r} is not one of {sorted(CONTROLLERS)}')
-    spec = CONTROLLERS[name]
-    config = spec.paper()
+    from solartrack_control import ConfigError, controller_names, parse_controller
+    try:
+        spec, preset = parse_controller(name)
+    except ConfigError:
+        raise ArgumentError('--controller', f'{name!r} is not one of '
+                            f'{", ".join(controller_names())}') from None
+    config = spec.configure(preset)
     if name == recorded_name and isinstance(recorded_config, dict):
         # The recorded configuration: every field the class has, from the run metadata.
         fields = {f.name for f in dataclasses.fields(config) if f.init}
@@ -236,8 +238,9 @@ def write_bag(source, out, result, argv):
 def add_arguments(parser):
     """Add the options of ``solartrack replay``."""
     parser.add_argument('bag', metavar='BAG', help='a recording with every /joint_states sample')
-    parser.add_argument('--controller', choices=('aadrc', 'assc', 'ladrc', 'pid'),
-                        help='controller to run (default: the recorded one)')
+    parser.add_argument('--controller',
+                        help='controller to run, algorithm or algorithm:preset (default: '
+                             'the recorded one)')
     parser.add_argument('--param', action='append', default=[], metavar='FIELD=VALUE',
                         help='override a configuration field (repeatable)')
     parser.add_argument('--out', required=True, metavar='DIR', help='bag directory to write')
