@@ -96,6 +96,24 @@ def test_ros2_launch_runs_the_graph_and_records_it(cli, tmp_path):
     assert 'process has died' not in result.stdout, result.stdout[-3000:]
 
 
+def test_ros2_launch_gives_the_service_preset_the_cases_known_model(cli, tmp_path):
+    # controller:= defaults to aadrc:service; on the test_bed case the launch gives it the
+    # rotor inertia and the (viscous and back-EMF) damping, as `solartrack up` does.
+    from solartrack_sim import cases
+    known = cases.plant_setup('test_bed').known_model()
+    result = cli('launch', 'solartrack_bringup', 'sim.launch.py', 'mode:=lockstep',
+                 'case:=test_bed', 'duration_s:=1.0', timeout=180)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    out = result.stdout + result.stderr
+    line = next((x for x in out.splitlines() if 'aadrc controller (service preset' in x), '')
+    assert f'rotor inertia {known["rotor_inertia_kg_m2"]}' in line, out[-3000:]
+    assert f'damping {known["damping_nm_s_rad"]}' in line, line
+    paper = cli('launch', 'solartrack_bringup', 'sim.launch.py', 'mode:=lockstep',
+                'controller:=aadrc', 'case:=test_bed', 'duration_s:=0.5', timeout=180)
+    assert paper.returncode == 0, paper.stdout[-3000:] + paper.stderr[-3000:]
+    assert 'aadrc controller (paper preset), trigger' in paper.stdout + paper.stderr
+
+
 def test_ros2_launch_with_the_supervisor(cli, tmp_path):
     """supervisor:=true: the supervisor between the sun reference and the controller."""
     bag = tmp_path / 'supervised'

@@ -22,12 +22,44 @@ import sys
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess, Shutdown
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction, Shutdown
 from launch.conditions import IfCondition, UnlessCondition
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 from solartrack_control import controller_names
+
+
+def known_model_parameters(controller, case, plant):
+    """
+    Return the controller's known-model parameters for a preset that takes one.
+
+    The service preset's nominal model carries the mount's rotor inertia and damping
+    (docs/control.md 5.3): those of the case, behind a board its default current loop (no
+    back-EMF damping), as ``solartrack up`` gives them (graph.controller_parameters). They come
+    before the params file, so a ``controller.aadrc.model.*`` there wins.
+    """
+    from solartrack_control import parse_controller
+
+    spec, preset = parse_controller(controller)
+    if preset not in spec.model_presets:
+        return {}
+    from solartrack_sim import cases
+
+    known = cases.plant_setup(case).known_model(None if plant == 'sim' else 'torque')
+    return {f'{spec.name}.model.{name}': [float(v) for v in value]
+            for name, value in known.items()}
+
+
+def _controller(context, params_file, lockstep, consumers):
+    controller = LaunchConfiguration('controller').perform(context)
+    known = known_model_parameters(controller, LaunchConfiguration('case').perform(context),
+                                   LaunchConfiguration('plant').perform(context))
+    return [Node(package='solartrack_control', executable='controller', name='controller',
+                 parameters=([known] if known else []) + [params_file, {
+                     'use_sim_time': lockstep, 'algorithm': controller,
+                     'min_subscribers.commands': consumers,
+                     'min_subscribers.controller_state': consumers}])]
 
 
 def generate_launch_description():
@@ -109,11 +141,7 @@ def generate_launch_description():
                  'sun_trajectory_topic': '/solartrack/sun_trajectory',
                  'supervisor.joint_states_timeout_s': ParameterValue(PythonExpression([
                      "5.0 if '", mode, "' == 'lockstep' else 0.5"]), value_type=float)}]),
-        Node(package='solartrack_control', executable='controller', name='controller',
-             parameters=[params_file, {
-                 'use_sim_time': lockstep, 'algorithm': LaunchConfiguration('controller'),
-                 'min_subscribers.commands': consumers,
-                 'min_subscribers.controller_state': consumers}]),
+        OpaqueFunction(function=_controller, args=[params_file, lockstep, consumers]),
         # The plant ends the run (duration_s): the launch shuts the graph down with it.
         Node(package='solartrack_sim', executable='plant', name='plant', on_exit=Shutdown(),
              condition=IfCondition(simulated), parameters=[params_file, {

@@ -124,7 +124,11 @@ class ControllerNode(Node):
         self.diag.add('control loop', self.loop_status)
         self.diag.add('timing', self.timing_status)
         on_set(self, self.params, self.accept)
-        self.get_logger().info(f'{algorithm} controller ({preset} preset), trigger '
+        model = getattr(config, 'model', None)
+        known = ('' if model is None or model.is_paper else
+                 f'; known model: rotor inertia {model.rotor_inertia_kg_m2} kg m^2, damping '
+                 f'{model.damping_nm_s_rad} N m s/rad')
+        self.get_logger().info(f'{algorithm} controller ({preset} preset{known}), trigger '
                                f'{self.trigger}, '
                                f'{"realtime" if self.realtime else "sim time"}; waiting for '
                                'the reference trajectory')
