@@ -66,14 +66,28 @@ PAPER_DAY = {'undisturbed': ((0.260, 0.352), 0.7204 + 0.9584),
              'disturbed': ((0.291, 0.384), 0.7203 + 0.9583)}
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize('case', ['undisturbed', 'disturbed', 'test_bed'])
-def test_whole_day(case):
+def _day(case):
     r = engine.run(engine.Scenario(controller=SERVICE, case=case))
-    settled = [math.degrees(v) for v in r.metrics_settled.error_max_abs_rad]
-    if case == 'test_bed':
-        assert max(settled) <= 0.5
-        return
-    bound, supply_wh = PAPER_DAY[case]
-    assert settled[0] <= bound[0] and settled[1] <= bound[1], settled
-    assert r.metrics.electrical_energy_j.sum() / 3600.0 <= 1.05 * supply_wh
+    return ([math.degrees(v) for v in r.metrics_settled.error_max_abs_rad],
+            float(r.metrics.electrical_energy_j.sum()) / 3600.0)
+
+
+@pytest.mark.slow
+@pytest.mark.solo
+def test_whole_day():
+    # Three 12 h days (about 60 s of CPU each), on both cores. Solo (after the parallel phase,
+    # alone): run beside the graph tests they starved the recorders there of CPU.
+    from concurrent.futures import ProcessPoolExecutor
+
+    cases = ('undisturbed', 'disturbed', 'test_bed')
+    with ProcessPoolExecutor(2) as pool:
+        days = dict(zip(cases, pool.map(_day, cases)))
+    print({case: (round(s[0], 4), round(s[1], 4), round(wh, 4)) for case, (s, wh) in
+           days.items()})
+    settled, _ = days['test_bed']
+    assert max(settled) <= 0.5
+    for case in ('undisturbed', 'disturbed'):
+        settled, supply_wh = days[case]
+        bound, paper_wh = PAPER_DAY[case]
+        assert settled[0] <= bound[0] and settled[1] <= bound[1], (case, settled)
+        assert supply_wh <= 1.05 * paper_wh, (case, supply_wh)
