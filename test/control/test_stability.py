@@ -44,31 +44,7 @@ def _zoh(a, b, h=H):
 
 def aadrc_loop(kp, kd, la, lb, n_window, gamma, d):
     """Return the one-sample transition matrix of the linearised AADRC loop of one axis."""
-    n = 5 + n_window - 1
-    pa, pb = _zoh(np.array([[0.0, 1.0], [gamma, 0.0]]), np.array([[0.0], [1.0 / d]]))
-    oa, ob = _zoh(np.array([[-la, 1.0], [-lb, 0.0]]),
-                  np.array([[la, 0.0, 0.0], [lb, 1.0, 1.0 / d]]))
-    u = np.zeros(n)
-    u[2], u[3], u[4] = -d * kp, -d * kd, -d
-    y = np.zeros(n)
-    y[0] = 1.0
-    xi = np.zeros(n)
-    xi[4] = 1.0
-    xh = np.zeros((2, n))
-    xh[0, 2] = xh[1, 3] = 1.0
-    m = np.zeros((n, n))
-    m[0:2, 0:2] = pa
-    m[0:2, :] += np.outer(pb[:, 0], u)
-    xh_next = oa @ xh + np.outer(ob[:, 0], y) + np.outer(ob[:, 1], xi) + np.outer(ob[:, 2], u)
-    m[2:4, :] = xh_next
-    w = (xh_next[1] - xh[1]) / H - u / d
-    m[4, :] = w / n_window
-    m[4, 5:] += 1.0 / n_window
-    if n_window > 1:
-        m[5, :] = w
-        for j in range(1, n_window - 1):
-            m[5 + j, 4 + j] = 1.0
-    return m
+    return service_loop(kp, kd, la, lb, n_window, d, 0.0, d, 0.0, gamma * d)
 
 
 def rho(matrix):
@@ -277,10 +253,11 @@ def test_pid_sampled_loop_matrix_reproduces_the_kernel():
 
 
 # ----------------------------------------------------------------------------------------------
-# The service design (docs/control.md, "The service design"), linearised the same way with what
-# the paper's loop leaves out: the mount's damping (known to the nominal model, or wrong by
-# 30 %), an inertia the model does not know (the test bed's payload), the window's lag (its
-# moving average) and the encoder (its quantisation as a bounded measurement error).
+# The service design (docs/control.md 5.3) is linearised the same way, with what the paper's
+# loop leaves out: the mount's damping (known to the nominal model, or wrong by 30 %), an
+# inertia the model does not know (the test bed's payload), the window's lag (its moving
+# average) and the encoder (its quantisation as a bounded measurement error). aadrc_loop above
+# is its special case: no damping, the model's inertia.
 
 def service_loop(kp, kd, la, lb, n_window, d_model, beta_model, d_plant, c_plant, g_plant):
     """
@@ -314,9 +291,10 @@ def service_loop(kp, kd, la, lb, n_window, d_model, beta_model, d_plant, c_plant
     w = (xh_next[1] - xh[1]) / H - u / d_model + beta_model * 0.5 * (xh_next[1] + xh[1])
     m[4, :] = w / n_window
     m[4, 5:] += 1.0 / n_window
-    m[5, :] = w
-    for j in range(1, n_window - 1):
-        m[5 + j, 4 + j] = 1.0
+    if n_window > 1:
+        m[5, :] = w
+        for j in range(1, n_window - 1):
+            m[5 + j, 4 + j] = 1.0
     return m
 
 

@@ -80,16 +80,21 @@ def test_paper_scenario_through_the_board_tracks_in_the_band(run_up):
     assert all(b <= e + COUNT_DEG for b, e in zip(settled, engine))
 
 
-def test_test_bed_case_through_the_pwm_drive_as_the_engine(run_up):
-    run = run_up('--plant', 'board', '--controller', 'pid', '--case', 'test_bed',
-                 '--start', '12:00', '--duration', '10', '--settle', '5',
+def _test_bed_through_the_pwm_drive(run_up, controller, duration_s, settle_s):
+    run = run_up('--plant', 'board', '--controller', controller, '--case', 'test_bed',
+                 '--start', '12:00', '--duration', str(duration_s), '--settle', str(settle_s),
                  '--param', 'stm32_bridge.drive=duty', record=False)
     assert run.returncode == 0, run.explain()
-    _check_clean_link(run, 10000)
+    _check_clean_link(run, int(duration_s * 1000))
     settled = [math.degrees(v) for v in run.summary['settled']['error_max_abs_rad']]
-    engine = _engine_settled_deg('pid', 'test_bed', 10.0, 5.0)
+    engine = _engine_settled_deg(controller, 'test_bed', float(duration_s), float(settle_s))
     print('settled max error az/el [deg]: board', settled, 'engine', engine)
     assert all(b <= e + COUNT_DEG for b, e in zip(settled, engine))
+    return settled
+
+
+def test_test_bed_case_through_the_pwm_drive_as_the_engine(run_up):
+    _test_bed_through_the_pwm_drive(run_up, 'pid', 10, 5)
 
 
 def test_service_preset_on_the_test_bed_through_the_pwm_drive(run_up):
@@ -97,16 +102,8 @@ def test_service_preset_on_the_test_bed_through_the_pwm_drive(run_up):
     # voltage-mode driver: `up` gives it the known model of that drive (rotor inertia, viscous
     # and back-EMF damping), as the engine does for the test_bed case. Inside the paper's band
     # after settling, and within one count of the engine.
-    run = run_up('--plant', 'board', '--controller', 'aadrc:service', '--case', 'test_bed',
-                 '--start', '12:00', '--duration', '20', '--settle', '10',
-                 '--param', 'stm32_bridge.drive=duty', record=False)
-    assert run.returncode == 0, run.explain()
-    _check_clean_link(run, 20000)
-    settled = [math.degrees(v) for v in run.summary['settled']['error_max_abs_rad']]
-    engine = _engine_settled_deg('aadrc:service', 'test_bed', 20.0, 10.0)
-    print('settled max error az/el [deg]: board', settled, 'engine', engine)
+    settled = _test_bed_through_the_pwm_drive(run_up, 'aadrc:service', 20, 10)
     assert max(settled) < PAPER_BAND_DEG
-    assert all(b <= e + COUNT_DEG for b, e in zip(settled, engine))
 
 
 def _log(path):

@@ -17,6 +17,16 @@ SET = '--set'
 OFFSET = '--start-offset-deg'
 
 
+def add_arguments(parser):
+    """Declare ``--set`` and ``--start-offset-deg`` (simulate and up)."""
+    parser.add_argument(SET, action='append', metavar='CONTROLLER.FIELD=VALUE',
+                        help='change one controller configuration field (repeatable; VALUE '
+                             'is YAML), e.g. aadrc.window_s=0.1')
+    parser.add_argument(OFFSET, metavar='AZ,EL',
+                        help='start the mount this far from the reference (default 0,0; a '
+                             'negative first value as --start-offset-deg=-2,0) [deg]')
+
+
 def _tuples(value):
     if isinstance(value, list):
         return tuple(_tuples(v) for v in value)

@@ -46,12 +46,9 @@ def add_arguments(parser):
                         help='aadrc|assc|ladrc|pid, each optionally :PRESET (aadrc:service; '
                              'plain aadrc is aadrc:paper), or a comma-separated list '
                              '(default aadrc)')
-    parser.add_argument('--set', action='append', metavar='CONTROLLER.FIELD=VALUE',
-                        help='change one controller configuration field (repeatable; VALUE '
-                             'is YAML), e.g. aadrc.window_s=0.1')
-    parser.add_argument('--start-offset-deg', metavar='AZ,EL',
-                        help='start the mount this far from the reference (default 0,0; a '
-                             'negative first value as --start-offset-deg=-2,0) [deg]')
+    from solartrack_tools import controller_args
+
+    controller_args.add_arguments(parser)
     parser.add_argument('--case',
                         help='undisturbed|disturbed|test_bed, or a comma-separated list '
                              '(default undisturbed)')

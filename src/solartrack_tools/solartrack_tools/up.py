@@ -68,12 +68,9 @@ def add_arguments(parser):
     parser.add_argument('--controller', help='aadrc|assc|ladrc|pid, optionally :PRESET '
                         '(default aadrc:service, the service design; plain aadrc is the '
                         "paper's configuration)")
-    parser.add_argument('--set', action='append', metavar='CONTROLLER.FIELD=VALUE',
-                        help='change one controller configuration field (repeatable; VALUE '
-                             'is YAML), e.g. aadrc.window_s=0.1')
-    parser.add_argument('--start-offset-deg', metavar='AZ,EL',
-                        help='start the mount this far from the reference (default 0,0; a '
-                             'negative first value as --start-offset-deg=-2,0) [deg]')
+    from solartrack_tools import controller_args
+
+    controller_args.add_arguments(parser)
     parser.add_argument('--case', help='undisturbed|disturbed|test_bed (default undisturbed)')
     parser.add_argument('--start', help='start, HH:MM local solar time on day 93 (default 08:00)')
     parser.add_argument('--end', help='end, HH:MM (default: --start plus --duration, else 20:00)')
