@@ -43,9 +43,11 @@ WIND_PERIOD_S = 0.1
 #: paper preset of the AADRC left the elevation up to 5 deg off for many seconds after a bridge
 #: (its slow pole), so the supervisor's tests used the LADRC until issue 17.
 LOCKSTEP = ('aadrc:service', 'undisturbed')
-#: The scripted lockstep day runs with each of these (test_supervisor_graph.py).
-LOCKSTEP_DAYS = (('aadrc:service', 'undisturbed'), ('aadrc:service', 'disturbed'),
-                 ('ladrc', 'undisturbed'))
+#: The scripted lockstep day runs with each of these (test_supervisor_graph.py); the AADRC's
+#: two run in the solo phase, so that their graphs do not add to the parallel phase's load on
+#: the timing-sensitive graph tests (a lockstep day is deterministic in sim time either way).
+LOCKSTEP_DAYS = (('ladrc', 'undisturbed'), ('aadrc:service', 'undisturbed'),
+                 ('aadrc:service', 'disturbed'))
 #: ... and in realtime: the AADRC's service preset on the disturbed plant. The LADRC's
 #: overshoot through the stow bridge to pi/2 reached the controller's accepted elevation range
 #: on the wall clock of a loaded 2-core machine (measured 1.86 rad): a controller fault.

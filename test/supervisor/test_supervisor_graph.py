@@ -175,7 +175,9 @@ def check_recovery(states, modes, t0_ns, until_s):
     return worst
 
 
-@pytest.mark.parametrize('run', sc.LOCKSTEP_DAYS, ids=lambda r: '-'.join(r))
+@pytest.mark.parametrize('run', [
+    pytest.param(run, marks=[pytest.mark.solo] if run[0] != 'ladrc' else [])
+    for run in sc.LOCKSTEP_DAYS], ids=lambda r: '-'.join(r))
 def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path, run):
     phases = [(3.0, 1.0), (17.0, 2.0), (2.0, 50.0)]
     duration_s = DAY_S

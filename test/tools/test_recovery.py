@@ -34,6 +34,7 @@ def test_on_the_reference_inside_the_band_within_two_seconds(case, start_h):
 OFFSETS = [(axis, offset) for axis in (0, 1) for offset in (0.05, -0.05, 0.3, -0.3, 1.0, -1.0)]
 
 
+@pytest.mark.solo      # 48 engine runs: alone, not beside the timing-sensitive graph tests
 @pytest.mark.parametrize('case', ['undisturbed', 'disturbed'])
 @pytest.mark.parametrize('start_h', [8.0, 12.0])
 def test_from_an_offset_inside_the_band_within_three_seconds(case, start_h):
