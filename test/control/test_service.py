@@ -2,9 +2,8 @@
 The service preset's kernel paths, each against a hand computation.
 
 The slew limit and saturation seen by the observer, the known damping, the approach-rate bound,
-the innovation gate (docs/control.md sections 5.1 to 5.3).
-
-Each is checked against a hand computation of the equations, not against recorded output.
+the innovation gate (docs/control.md sections 5.1 to 5.3): the equations computed here, not
+recorded output.
 """
 
 import math
