@@ -254,6 +254,7 @@ def _apply_params(the_plan, items):
         except yaml.YAMLError:
             raise ArgumentError('--param', f'{item!r}: the value is not YAML') from None
         the_plan.node(node).parameters[name] = value
+    given = given_keys(items)
     # Behind a board's PWM drive the controller's known model has the back-EMF damping too
     # (graph.controller_parameters), unless the model is given here.
     if 'stm32_bridge' in names and the_plan.node('stm32_bridge').parameters.get(
@@ -263,11 +264,10 @@ def _apply_params(the_plan, items):
         controller = the_plan.node('controller').parameters
         for name, value in graph.controller_parameters(the_plan.scenario, 'board',
                                                        'duty').items():
-            if '.model.' in name and f'controller.{name}' not in given_keys(items):
+            if '.model.' in name and f'controller.{name}' not in given:
                 controller[name] = value
     # The supervisor's stow azimuth is the middle of its cable wrap: the sun's azimuth branch
     # follows it unless the sun reference's own is given (graph.SUPERVISOR_STOW_AZIMUTH_RAD).
-    given = {item.partition('=')[0] for item in items}
     if 'supervisor' in names and 'supervisor.supervisor.stow_azimuth_rad' in given \
             and 'sun_reference.stow_azimuth_rad' not in given:
         value = the_plan.node('supervisor').parameters['supervisor.stow_azimuth_rad']
