@@ -1,11 +1,10 @@
 """
-solartrack_tools.board_run, the in-process lockstep run through the virtual board, against the
-offline engine (an independent path: the engine's plant kernels without the board, its
-watchdog, the frames and the integer duties and currents).
+solartrack_tools.board_run, the in-process run through the virtual board, against the engine.
 
-The board quantises the command to the link's units (1e-4 duty, 0.1 mA), so the two agree
-within what that changes, far inside one encoder count (0.25 deg). benchmarks/bench_board_day.py
-runs the test_bed case's whole day this way.
+The engine is an independent path: its plant kernels without the board, its watchdog, the
+frames and the integer duties and currents. The board quantises the command to the link's
+units (1e-4 duty, 0.1 mA), so the two agree within what that changes, inside one encoder count
+(0.25 deg). benchmarks/bench_board_day.py runs the test_bed case's whole day this way.
 """
 
 import math
