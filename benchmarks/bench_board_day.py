@@ -40,9 +40,9 @@ def main(argv=None):
     parser.add_argument('--settle', type=float, default=300.0, help='settling time [s]')
     args = parser.parse_args(argv)
     scenario = engine.Scenario(controller=args.controller, case=args.case, start_h=args.start,
-                               end_h=args.end, settle_s=args.settle, log_rate_hz=None)
+                               end_h=args.end, settle_s=args.settle, log_rate_hz=1.0)
     t0 = time.monotonic()
-    offline = engine.run(scenario)
+    offline = engine.run(scenario)      # metrics from its accumulators, a log row a second
     engine_s = time.monotonic() - t0
     board = board_run.run(scenario, progress=lambda line: print(line, flush=True))
     print(f'{args.controller} on {args.case}, {args.start:g}-{args.end:g} h, settled after '

@@ -44,11 +44,11 @@ class UpRun:
 @pytest.fixture
 def run_up(ros_env, tmp_path):
     """Return ``run(*args, timeout=...) -> UpRun``: solartrack up in a private domain."""
-    def run(*args, timeout=240, record=True, name='run'):
+    def run(*args, timeout=240, record=True, name='run', env=None):
         bag = str(tmp_path / name) if record else None
         command = [os.path.join(os.path.dirname(sys.executable), 'solartrack'), 'up',
                    '--quiet', *args]
-        env = dict(ros_env, TMPDIR=str(tmp_path))
+        env = dict(ros_env, TMPDIR=str(tmp_path), **(env or {}))
         if record:
             command += ['--record', bag]
         result = subprocess.run(command, env=env, capture_output=True, text=True,

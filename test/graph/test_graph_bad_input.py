@@ -199,7 +199,7 @@ def test_plant_applies_zero_torque_on_bad_commands_and_steps_on(ros_env, rclpy_c
     sun = _start('sun_reference', ros_env, 'use_sim_time:=true', 'start_solar_h:=12.0',
                  'end_solar_h:=12.1')
     plant = _start('plant', ros_env, 'mode:=lockstep', 'duration_s:=0.02',
-                   'min_subscribers.ground_truth:=1')
+                   'min_subscribers.ground_truth:=1', 'wait_for.joint_states:=fake_controller')
     peer = _Peer(rclpy_context, 'fake_controller')
     truth = {}
     measured = []

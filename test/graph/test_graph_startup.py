@@ -68,3 +68,63 @@ def test_controller_sends_its_first_command_within_the_stated_time(ros_env, rclp
             process.wait(timeout=30)
         executor.remove_node(node)
         node.destroy_node()
+
+
+LOOP_TOPICS = ('/joint_states', '/effort_controller/commands', '/solartrack/controller_state',
+               '/solartrack/energy', '/solartrack/sim/ground_truth')
+
+
+@pytest.mark.parametrize('late', ['controller', 'metrics'])
+def test_a_recorder_started_first_and_a_late_peer_stall_nothing(run_up, ros_env, spawn,
+                                                                 tmp_path, late):
+    # Issue 18's start-up race, made to happen: a recorder started before the graph (it counts
+    # as a subscriber of every topic), and the controller (or the metrics node) subscribing
+    # 2 s late through the readiness test hook. The old subscriber-count gate let the plant
+    # step tick 0 before the late peer was in: a stall (controller) or a metrics node that
+    # missed the start. Now the run ends, its metrics cover every sample, and the recorder has
+    # every loop message from tick 0.
+    import os
+    import signal
+
+    from solartrack_bag.reader import read_bag
+    from solartrack_node.readiness import DELAY_ENV
+
+    bag = tmp_path / 'first'
+    log = open(tmp_path / 'recorder.log', 'w')
+    recorder = spawn([os.path.join(os.path.dirname(sys.executable), 'solartrack'), 'record',
+                      '-a', '-o', str(bag)], env=ros_env, stdout=log, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 60
+    while 'recording' not in (tmp_path / 'recorder.log').read_text():
+        assert time.monotonic() < deadline and recorder.poll() is None, \
+            (tmp_path / 'recorder.log').read_text()
+        time.sleep(0.1)
+    run = run_up('--controller', 'pid', '--mode', 'lockstep', '--duration', '2', record=False,
+                 timeout=180, env={DELAY_ENV: f'{late}=2.0'})
+    assert run.returncode == 0, run.explain()
+    assert run.summary['samples'] == 2000
+    assert 'test hook: start delayed' not in run.stdout
+    recorder.send_signal(signal.SIGINT)
+    assert recorder.wait(timeout=30) == 0, (tmp_path / 'recorder.log').read_text()
+    data = read_bag(str(bag), LOOP_TOPICS)
+    for topic in LOOP_TOPICS:
+        assert len(data[topic]) == 2000, topic
+    first = data["/joint_states"].stamp_ns[0]
+    for topic in set(LOOP_TOPICS) - {'/effort_controller/commands'}:   # no header there
+        assert data[topic].stamp_ns[0] == first, topic
+
+
+def test_up_names_who_waits_for_what_when_the_graph_does_not_start(run_up):
+    # A controller held back for longer than up's start bound (the readiness hook): up stops
+    # the graph START_STALL_S after the last node came up, says who waits for what, exits 1.
+    from solartrack_node.readiness import DELAY_ENV
+    from solartrack_tools.up import START_STALL_S
+
+    t0 = time.monotonic()
+    run = run_up('--controller', 'pid', '--mode', 'lockstep', '--duration', '2', record=False,
+                 timeout=180, env={DELAY_ENV: 'controller=600'})
+    wall = time.monotonic() - t0
+    assert run.returncode == 1, run.explain()
+    assert 'the graph has not started' in run.stderr, run.stderr
+    assert 'plant: waiting: /joint_states: waiting for controller to subscribe' in run.stderr
+    assert 'controller: waiting: test hook: start delayed by 600 s' in run.stderr
+    assert START_STALL_S < wall < START_STALL_S + 60.0, wall

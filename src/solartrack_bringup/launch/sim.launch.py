@@ -59,7 +59,10 @@ def _controller(context, params_file, lockstep, consumers):
                  parameters=([known] if known else []) + [params_file, {
                      'use_sim_time': lockstep, 'algorithm': controller,
                      'min_subscribers.commands': consumers,
-                     'min_subscribers.controller_state': consumers}])]
+                     'min_subscribers.controller_state': consumers,
+                     'wait_for.commands': 'plant' if LaunchConfiguration('plant').perform(
+                         context) == 'sim' else 'stm32_bridge',
+                     'wait_for.controller_state': 'metrics'}])]
 
 
 def generate_launch_description():
@@ -83,6 +86,9 @@ def generate_launch_description():
     # The supervisor reads /joint_states too: one more consumer the plant waits for.
     js_consumers = PythonExpression(["(2 if '", record, "' == 'true' else 1) + (1 if '",
                                      supervised, "' == 'true' else 0)"])
+    # The named consumers the producers wait for (solartrack_node.readiness).
+    js_names = PythonExpression(["'controller,supervisor' if '", supervised,
+                                 "' == 'true' else 'controller'"])
     # Supervised, the sun's azimuth starts on the branch nearest the supervisor's stow azimuth
     # (pi, the middle of its cable wrap [0, 2 pi]); otherwise the table's default (pi / 2).
     sun_stow_azimuth = ParameterValue(PythonExpression(
@@ -148,11 +154,14 @@ def generate_launch_description():
                  'mode': mode, 'case': LaunchConfiguration('case'), 'duration_s': duration,
                  'min_subscribers.joint_states': js_consumers,
                  'min_subscribers.ground_truth': consumers,
-                 'min_subscribers.energy': consumers}]),
+                 'min_subscribers.energy': consumers,
+                 'wait_for.joint_states': js_names, 'wait_for.ground_truth': 'metrics',
+                 'wait_for.energy': 'metrics'}]),
         # The board in the plant's place: the same topics, the same controller.
         Node(package='solartrack_sim', executable='stm32_bridge', name='stm32_bridge',
              on_exit=Shutdown(), condition=UnlessCondition(simulated), parameters=[{
                  'mode': mode, 'port': LaunchConfiguration('port'), 'duration_s': duration,
                  'min_subscribers.joint_states': js_consumers,
-                 'min_subscribers.energy': consumers}]),
+                 'min_subscribers.energy': consumers,
+                 'wait_for.joint_states': js_names, 'wait_for.energy': 'metrics'}]),
     ])

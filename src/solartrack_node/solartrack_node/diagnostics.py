@@ -12,6 +12,7 @@ import math
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from solartrack_node import qos
 
 OK = 0
@@ -35,7 +36,9 @@ class Diagnostics:
     Parameters
     ----------
     node : rclpy.node.Node
-        The node (its clock drives the period: sim time in a lockstep graph).
+        The node. The period is on the steady clock, not the node's: in a lockstep graph sim
+        time stands still until the plant starts, and a node that waits for something must
+        still say so (``solartrack up`` names who waits for what).
     period_s : float
         Publication period. [s]
 
@@ -45,7 +48,8 @@ class Diagnostics:
         self.node = node
         self.tasks = []
         self.publisher = node.create_publisher(DiagnosticArray, '/diagnostics', qos.DIAGNOSTICS)
-        self.timer = node.create_timer(period_s, self.publish)
+        self.timer = node.create_timer(period_s, self.publish,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def add(self, name, fn):
         """

@@ -265,11 +265,17 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                                   **{'supervisor.joint_states_timeout_s':
                                      LOCKSTEP_STALE_S if lockstep else 0.5})))
     sup = 1 if supervisor else 0
+    # The named consumers each producer waits for (solartrack_node.readiness); the recorder
+    # is counted (min_subscribers), and any other subscriber the ROS graph shows is waited for.
+    js_names = 'controller,supervisor' if supervisor else 'controller'
     nodes.append(NodePlan('controller', 'solartrack_control', 'controller',
                           'solartrack_control.nodes.controller', dict(
                               sim_time, **controller_parameters(scenario, plant),
                               **{'min_subscribers.commands': 1 + rec,
-                                 'min_subscribers.controller_state': 1 + rec})))
+                                 'min_subscribers.controller_state': 1 + rec,
+                                 'wait_for.commands': 'plant' if plant == 'sim'
+                                 else 'stm32_bridge',
+                                 'wait_for.controller_state': 'metrics'})))
     nodes.append(NodePlan('plant', 'solartrack_sim', 'plant', 'solartrack_sim.nodes.plant',
                           dict(mode=mode, case=scenario.case, sensor=scenario.sensor,
                                clock_period_steps=LOCKSTEP_CLOCK_PERIOD_STEPS if lockstep else 1,
@@ -280,7 +286,10 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                                start_offset_rad=list(scenario.start_offset_rad),
                                **{'min_subscribers.joint_states': 1 + rec + sup,
                                   'min_subscribers.ground_truth': 1 + rec,
-                                  'min_subscribers.energy': 1 + rec})))
+                                  'min_subscribers.energy': 1 + rec,
+                                  'wait_for.joint_states': js_names,
+                                  'wait_for.ground_truth': 'metrics',
+                                  'wait_for.energy': 'metrics'})))
     if plant != 'sim':
         # The bridge serves the plant's topics from the board (docs/hardware.md); the
         # controller and everything else are unchanged.
@@ -290,5 +299,9 @@ def plan(scenario, mode='lockstep', duration_s=None, record=None, monitor=True,
                                  **{'min_subscribers.joint_states': 1 + rec + sup,
                                     'min_subscribers.ground_truth':
                                         1 + rec if plant == 'board' else 0,
-                                    'min_subscribers.energy': 1 + rec}))
+                                    'min_subscribers.energy': 1 + rec,
+                                    'wait_for.joint_states': js_names,
+                                    'wait_for.ground_truth':
+                                        'metrics' if plant == 'board' else '',
+                                    'wait_for.energy': 'metrics'}))
     return GraphPlan(mode, scenario, duration, tuple(nodes), record, layout)

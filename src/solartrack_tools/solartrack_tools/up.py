@@ -287,6 +287,36 @@ def _die_with_parent():
 
 #: A run whose sample time has not advanced for this long is declared stalled. [s]
 STALL_S = 60.0
+#: A graph whose nodes all report but that has given no metrics this long after the last one
+#: came up has not started (issue 18): up names who waits for what and stops it. [s]
+START_STALL_S = 20.0
+#: Longest wait for every node to report its diagnostics at all. [s]
+NODES_UP_S = 120.0
+
+
+def start_stall(monitor, names, since_s):
+    """
+    Return the line that explains a graph that has not started, naming who waits for what.
+
+    Parameters
+    ----------
+    monitor : _Monitor
+        Its ``status`` holds each node's worst diagnostic (level, message).
+    names : sequence of str
+        The planned nodes.
+    since_s : float
+        How long the graph has been waited for. [s]
+
+    """
+    waits = []
+    for name in names:
+        level, message = monitor.status.get(name, (None, ''))
+        if level is None:
+            waits.append(f'{name}: no diagnostics yet (still starting)')
+        elif message.startswith('waiting') or level >= 2:
+            waits.append(f'{name}: {message}')
+    return (f'the graph has not started {since_s:g} s after its nodes came up: '
+            + ('; '.join(waits) if waits else 'no node says what it waits for'))
 
 
 def _stop(process, name, log, timeout_s=10.0):
@@ -397,6 +427,11 @@ def run(args):
             f'solar time), {len(the_plan.nodes)} nodes in {len(processes)} processes')
         log(f'logs in {run_dir / "logs"}')
         last_line = 0.0
+        all_up = None
+        # Realtime: the sun reference starts the window some seconds after the start.
+        start_bound_s = START_STALL_S + (0.0 if args.mode == 'lockstep' else
+                                         graph.REALTIME_START_DELAY_S + scenario.warmup_s)
+        planned = [n.name for n in the_plan.nodes]
         ends_by_itself = (the_plan.loop_node, 'metrics', 'plant+controller')
         while not stop_requested:
             monitor.spin(0.2)
@@ -413,6 +448,15 @@ def run(args):
                 log(f'no progress for {STALL_S:g} s: stopping')
                 failed = ['graph (stalled)']
                 break
+            if monitor.first is None:
+                now = time.monotonic()
+                if all_up is None and all(n in monitor.status for n in planned):
+                    all_up = now
+                waited = now - (all_up if all_up is not None else t0)
+                if waited > (start_bound_s if all_up is not None else NODES_UP_S):
+                    log(start_stall(monitor, planned, round(waited)) + ': stopping')
+                    failed = ['graph (did not start)']
+                    break
             if not args.quiet and time.monotonic() - last_line > 2.0:
                 last_line = time.monotonic()
                 print(_status_line(last_line - t0, monitor, the_plan, processes),

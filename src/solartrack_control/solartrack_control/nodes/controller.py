@@ -30,7 +30,7 @@ from solartrack_control.loop import ControlLoop, DEFAULT_LIMITS_RAD, fault_code,
 from solartrack_control.nodes.messages import CommandWriter, MeasurementReader, StateWriter
 from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import ControllerState
-from solartrack_node import diagnostics, qos
+from solartrack_node import diagnostics, qos, readiness
 from solartrack_node.params import build_dataclass, dataclass_params, declare, on_set, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
@@ -56,10 +56,8 @@ COMMON = [
           'Lowest accepted measured angle per joint (azimuth, elevation). [rad]'),
     Param('position_max_rad', [hi for _, hi in DEFAULT_LIMITS_RAD],
           'Highest accepted measured angle per joint. [rad]'),
-    Param('min_subscribers.commands', 0, 'Subscribers of the commands to wait for before '
-          'taking measurements (lockstep start).', read_only=True, low=0, high=32),
-    Param('min_subscribers.controller_state', 0, 'The same for the controller state.',
-          read_only=True, low=0, high=32),
+    *readiness.params({'commands': (0, '', 'the commands'),
+                       'controller_state': (0, '', 'the controller state')}),
 ]
 STATE_CHANGING = ('dt_s', 'window_s')
 
@@ -104,6 +102,9 @@ class ControllerNode(Node):
                                                qos.LOOP)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
                                  self.on_trajectory, qos.LATCHED)
+        self.gate = readiness.from_values(self, self.values, {'commands': self.pub_cmd,
+                                                              'controller_state': self.pub_state})
+        self.waiting_for = ''
         self.sub_meas = None
         self.delayed = 0
         self.last_start_ns = None
@@ -205,9 +206,8 @@ class ControllerNode(Node):
         """Subscribe to measurements once the reference and the outputs' subscribers are in."""
         if self.sub_meas is not None or self.loop.follower.table is None:
             return
-        if (self.pub_cmd.get_subscription_count() < self.values['min_subscribers.commands']
-                or self.pub_state.get_subscription_count()
-                < self.values['min_subscribers.controller_state']):
+        ready, self.waiting_for = self.gate.check()
+        if not ready:
             return
         self.ready_timer.cancel()
         self.sub_meas = self.create_subscription(
@@ -310,8 +310,9 @@ class ControllerNode(Node):
         """Diagnostics of the control loop: inputs, faults, reference."""
         level, message, values = self.problems.status('tracking')
         if self.sub_meas is None:
-            level, message = diagnostics.WARN, 'waiting for the reference trajectory and ' \
-                "the outputs' subscribers"
+            level = diagnostics.WARN
+            message = ('waiting for the reference trajectory' if self.loop.follower.table is None
+                       else f'waiting: {self.waiting_for or "starting"}')
         values.update({'algorithm': self.spec.name, 'trigger': self.trigger,
                        'reference': trajectory.STATUS_NAMES[self.loop.ref_status],
                        'fault': bool(self.loop.out[layout.OUT_FAULT] > 0.5),

@@ -11,8 +11,9 @@ to the plant), ``/diagnostics``, and in lockstep ``/clock``. Each tick is
 :class:`solartrack_sim.loop.PlantLoop`: the offline engine's plant-side kernels.
 
 - ``lockstep``: the plant is the clock. It starts at the trajectory's stamp minus
-  ``warmup_s`` once its outputs have ``min_subscribers.*`` subscribers and a command
-  publisher is matched, publishes /clock and the measurement of tick k, and advances to k+1
+  ``warmup_s`` once its outputs' consumers (``wait_for.*``, ``min_subscribers.*`` and every
+  subscriber the ROS graph shows) are matched and a command publisher is
+  (solartrack_node.readiness), publishes /clock and the measurement of tick k, and advances to k+1
   only when the command for tick k has arrived. Nothing depends on wall time.
 - ``realtime``: a thread steps on absolute 1 ms deadlines of the wall clock, tick 0 at the
   trajectory's stamp (missed ticks are caught up), and applies the latest command; none for
@@ -31,7 +32,7 @@ from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics
 from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import Energy, WindSpeed
-from solartrack_node import diagnostics, qos
+from solartrack_node import diagnostics, qos, readiness
 from solartrack_node.params import declare, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
@@ -76,12 +77,9 @@ PARAMS = [
     Param('wind_period_steps', 100, "Cases with wind: publish the wind model's speed on "
           "/solartrack/wind_speed every this many steps (the supervisor's anemometer).",
           read_only=True, low=1, high=100000),
-    Param('min_subscribers.joint_states', 1, 'Subscribers of /joint_states to wait for before '
-          'the first step (and a command publisher).', read_only=True, low=0, high=32),
-    Param('min_subscribers.ground_truth', 0, 'The same for the ground truth.',
-          read_only=True, low=0, high=32),
-    Param('min_subscribers.energy', 0, 'The same for the energy.', read_only=True,
-          low=0, high=32),
+    *readiness.params({'joint_states': (1, 'controller', '/joint_states'),
+                       'ground_truth': (0, '', 'the ground truth'),
+                       'energy': (0, '', 'the energy')}),
 ]
 
 
@@ -122,6 +120,11 @@ class PlantNode(Node):
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
                                  self.on_trajectory, qos.LATCHED)
         self.follower = trajectory.ReferenceFollower()
+        self.gate = readiness.from_values(self, v, {'joint_states': self.pub_js,
+                                                    'ground_truth': self.pub_truth,
+                                                    'energy': self.pub_energy})
+        self.gate.add_input(self.sub_cmd)
+        self.waiting_for = ''
         self.plant = None
         self.t_origin_ns = None       # stamp of tick 0
         self.finished = False
@@ -166,7 +169,8 @@ class PlantNode(Node):
         table = self.follower.table
         if table is None and not (v['initial_position_rad'] and not self.lockstep):
             return
-        if not self._consumers_ready():
+        ready, self.waiting_for = self.gate.check()
+        if not ready:
             return
         if table is not None:
             self.t_origin_ns = table.t0_ns
@@ -214,13 +218,6 @@ class PlantNode(Node):
         self.thread = threading.Thread(target=self.realtime_loop, name='plant-1kHz',
                                        daemon=True)
         self.thread.start()
-
-    def _consumers_ready(self):
-        v = self.values
-        return (self.pub_js.get_subscription_count() >= v['min_subscribers.joint_states']
-                and self.pub_truth.get_subscription_count() >= v['min_subscribers.ground_truth']
-                and self.pub_energy.get_subscription_count() >= v['min_subscribers.energy']
-                and self.sub_cmd.get_publisher_count() >= 1)
 
     def send(self, publisher, data):
         """Publish a loop message, waiting while a slow reader is full (qos.publish_waiting)."""
@@ -380,8 +377,9 @@ class PlantNode(Node):
         """Diagnostics: tick, time, faults, command health."""
         level, message, values = self.problems.status('stepping')
         if self.plant is None:
-            level, message = diagnostics.WARN, 'waiting for the reference trajectory' + (
-                ' and the consumers' if self.lockstep else '')
+            level = diagnostics.WARN
+            message = ('waiting for the reference trajectory' if self.follower.table is None
+                       else f'waiting: {self.waiting_for or "the start pose"}')
         else:
             values.update({'tick': self.plant.k, 'sim time s': self.plant.k * self.dt_s,
                            'finished': self.finished})

@@ -40,7 +40,7 @@ from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics
 from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import Energy
-from solartrack_node import diagnostics, qos
+from solartrack_node import diagnostics, qos, readiness
 from solartrack_node.params import declare, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
@@ -124,12 +124,9 @@ PARAMS = [
     Param('encoder_check_s', 0.3, 'See encoder_check_rad_s. [s]', low=0.01, high=60.0),
     Param('duration_s', 0.0, 'Stop after this much board time (0: until stopped). [s]',
           read_only=True, low=0.0, high=1e6),
-    Param('min_subscribers.joint_states', 1, 'Subscribers of /joint_states to wait for '
-          'before publishing (and a command publisher).', read_only=True, low=0, high=32),
-    Param('min_subscribers.ground_truth', 0, 'The same for the ground truth.',
-          read_only=True, low=0, high=32),
-    Param('min_subscribers.energy', 0, 'The same for the energy.', read_only=True, low=0,
-          high=32),
+    *readiness.params({'joint_states': (1, 'controller', '/joint_states'),
+                       'ground_truth': (0, '', 'the ground truth'),
+                       'energy': (0, '', 'the energy')}),
     Param('frame_log', '', 'Write every COMMAND sent and TELEMETRY accepted to this file.',
           read_only=True),
 ]
@@ -180,6 +177,11 @@ class Stm32BridgeNode(Node):
         self.sub_cmd = self.create_subscription(
             Float64MultiArray, topics.EFFORT_COMMANDS, self.on_command,
             qos.LOOP if self.lockstep else qos.LATEST, raw=True)
+        self.gate = readiness.from_values(self, v, {'joint_states': self.pub_js,
+                                                    'ground_truth': self.pub_truth,
+                                                    'energy': self.pub_energy})
+        self.gate.add_input(self.sub_cmd)
+        self.waiting_for = ''
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
                                  self.on_trajectory, qos.LATCHED)
         self.create_service(Trigger, '~/clear_faults', self.on_clear_faults)
@@ -413,11 +415,8 @@ class Stm32BridgeNode(Node):
             return False
         if self.lockstep and self.follower.table is None:
             return False
-        v = self.values
-        if not (self.pub_js.get_subscription_count() >= v['min_subscribers.joint_states']
-                and self.pub_truth.get_subscription_count() >= v['min_subscribers.ground_truth']
-                and self.pub_energy.get_subscription_count() >= v['min_subscribers.energy']
-                and self.sub_cmd.get_publisher_count() >= 1):
+        ready, self.waiting_for = self.gate.check()
+        if not ready:
             return False
         self.started = True
         self.speed.reset()
@@ -759,6 +758,8 @@ class Stm32BridgeNode(Node):
         level, message, values = self.problems.status('linked')
         if self.fd is None:
             level, message = diagnostics.ERROR, f'no link on {self.values["port"]}'
+        elif not self.started and self.waiting_for and level == diagnostics.OK:
+            level, message = diagnostics.WARN, f'waiting: {self.waiting_for}'
         info = self.info
         values.update({'port': self.values['port'], 'connected': self.fd is not None,
                        'sessions': self.session, 'reconnects': self.reconnects,

@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics, wire
 from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import ControllerState, Energy, TrackingMetrics
-from solartrack_node import diagnostics, qos
+from solartrack_node import diagnostics, qos, readiness
 from solartrack_node.params import declare, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_tools.live_metrics import JOINS, LiveMetrics
@@ -43,8 +43,7 @@ PARAMS = [
           '[step_s, DNI every step_s from the window start...] (solartrack up passes the '
           "engine's; solartrack_tools.irradiance.clear_sky_dni_table); empty: the loss is "
           'NaN. [s, W/m^2]', read_only=True, kind='double_array'),
-    Param('min_subscribers.metrics', 0, 'Subscribers of the metrics to wait for before taking '
-          'samples (lockstep start).', read_only=True, low=0, high=32),
+    *readiness.params({'metrics': (0, '', 'the metrics')}),
 ]
 
 
@@ -85,6 +84,8 @@ class MetricsNode(Node):
                                                  qos.STATUS)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
                                  self.on_trajectory, qos.LATCHED)
+        self.gate = readiness.from_values(self, v, {'metrics': self.pub})
+        self.waiting_for = ''
         self.subscribed = False
         self.finished = False
         self.published = 0
@@ -120,7 +121,8 @@ class MetricsNode(Node):
         """Subscribe to the samples once the reference and the metrics' subscribers are in."""
         if self.subscribed or self.live.follower.table is None:
             return
-        if self.pub.get_subscription_count() < self.values['min_subscribers.metrics']:
+        ready, self.waiting_for = self.gate.check()
+        if not ready:
             return
         self.ready_timer.cancel()
         self.subscribed = True
@@ -210,7 +212,9 @@ class MetricsNode(Node):
         """Diagnostics: samples integrated, incomplete or skipped samples."""
         level, message, values = self.problems.status('integrating')
         if not self.subscribed:
-            level, message = diagnostics.WARN, 'waiting for the reference trajectory'
+            level = diagnostics.WARN
+            message = ('waiting for the reference trajectory' if self.live.follower.table is None
+                       else f'waiting: {self.waiting_for or "starting"}')
         live = self.live
         values.update({'join': live.join, 'samples': live.samples,
                        'dropped incomplete': live.dropped, 'before the window': live.before_start,
