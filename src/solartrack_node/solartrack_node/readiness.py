@@ -34,7 +34,7 @@ DELAY_ENV = 'SOLARTRACK_TEST_START_DELAY'
 
 
 def hook_delay_s(node_name, environ=os.environ):
-    """Return the test hook's extra start delay of a node (0 without the hook). [s]"""
+    """Return the test hook's extra start delay of a node (0 without the hook), in seconds."""
     for item in environ.get(DELAY_ENV, '').split(','):
         name, _, value = item.partition('=')
         if name.strip() == node_name and value.strip():
