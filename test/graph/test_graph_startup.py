@@ -108,7 +108,7 @@ def test_a_recorder_started_first_and_a_late_peer_stall_nothing(run_up, ros_env,
     data = read_bag(str(bag), LOOP_TOPICS)
     for topic in LOOP_TOPICS:
         assert len(data[topic]) == 2000, topic
-    first = data["/joint_states"].stamp_ns[0]
+    first = data['/joint_states'].stamp_ns[0]
     for topic in set(LOOP_TOPICS) - {'/effort_controller/commands'}:   # no header there
         assert data[topic].stamp_ns[0] == first, topic
 
