@@ -171,6 +171,42 @@ def test_controller_answers_bad_measurements_with_the_safe_command(controller_gr
     assert 'nan measurement' in output                          # the throttled log line
 
 
+def test_a_badly_stamped_trajectory_gives_the_safe_command_and_the_controller_lives(
+        controller_graph):
+    # Issue 18: a plan stamped before the graph's time (or with absurd knots) reached the
+    # nodes unchecked. Now the controller refuses it by name, drops its reference (the safe
+    # command, FAULT_NO_REFERENCE, an ERROR diagnostic) and takes the next good plan.
+    from trajectory_msgs.msg import JointTrajectory
+    peer, pub, states, commands, ctl = controller_graph
+    latched = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    good = []
+    peer.node.create_subscription(JointTrajectory, '/solartrack/reference_trajectory',
+                                  good.append, latched)
+    assert peer.spin_until(lambda: good, 20.0), 'no sun trajectory'
+    assert not _measure(peer, pub, states, 3.0, 1.2).fault
+    plan = peer.node.create_publisher(JointTrajectory, '/solartrack/reference_trajectory',
+                                      latched)
+    early = JointTrajectory()
+    early.header.stamp.sec = -1617460789            # the early STOW's stamp
+    early.joint_names = list(good[0].joint_names)
+    early.points = list(good[0].points)
+    plan.publish(early)
+    name = 'controller: control loop'
+    assert peer.spin_until(lambda: 'count bad_trajectory' in peer.diagnostics.get(name, {}),
+                           10.0), peer.diagnostics
+    bad = _measure(peer, pub, states, 3.0, 1.2)
+    assert bad.fault and bad.fault_code == ControllerState.FAULT_NO_REFERENCE
+    assert list(bad.effort_nm) == [0.0, 0.0]
+    plan.publish(good[0])
+    assert peer.spin_until(lambda: not _measure(peer, pub, states, 3.0, 1.2).fault, 10.0)
+    assert ctl.poll() is None, 'the controller died'
+    code, output = _stop(ctl)
+    assert code == 0 and 'Traceback' not in output, output
+    assert 'not between 1970 and 2100' in output
+
+
 def test_controller_sends_the_safe_command_when_the_reference_expired(ros_env, rclpy_context):
     # The paper's window of 2021 on the wall clock of today: long over.
     sun = _start('sun_reference', ros_env, 'time_base:=table')

@@ -128,3 +128,35 @@ def test_up_names_who_waits_for_what_when_the_graph_does_not_start(run_up):
     assert 'plant: waiting: /joint_states: waiting for controller to subscribe' in run.stderr
     assert 'controller: waiting: test hook: start delayed by 600 s' in run.stderr
     assert START_STALL_S < wall < START_STALL_S + 60.0, wall
+
+
+def test_an_operator_request_before_the_graphs_time_is_refused_and_the_graph_runs_on(
+        ros_env, tmp_path):
+    # Issue 18: a STOW asked 2 s after `up --supervisor --mode lockstep` started was planned
+    # at sim time 0, its trajectory stamped 51 years early; the plant took its stamp as the
+    # clock and a negative /clock killed every sim-time node. The plant is held back here (the
+    # readiness hook) so that the request surely comes before the graph's time has started.
+    import os
+
+    from solartrack_node.readiness import DELAY_ENV
+
+    solartrack = os.path.join(os.path.dirname(sys.executable), 'solartrack')
+    up = subprocess.Popen([solartrack, 'up', '--quiet', '--supervisor', '--controller', 'pid',
+                           '--mode', 'lockstep', '--duration', '2'],
+                          env=dict(ros_env, TMPDIR=str(tmp_path), **{DELAY_ENV: 'plant=8'}),
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        ask = subprocess.run([sys.executable, os.path.join(os.path.dirname(__file__),
+                                                           'early_request.py'), 'STOW',
+                              '--again-while', 'no sun trajectory yet'],
+                             env=ros_env, capture_output=True, text=True, timeout=120)
+        out, err = up.communicate(timeout=240)
+    finally:
+        if up.poll() is None:
+            up.kill()
+            up.communicate()
+    assert ask.returncode == 0, ask.stdout + ask.stderr
+    assert ask.stdout.startswith('accepted=False'), ask.stdout
+    assert "the graph's time has not started" in ask.stdout
+    assert up.returncode == 0, out + err
+    assert '2000 samples' in out, out

@@ -29,6 +29,19 @@ from solartrack_ephemeris.errors import InputError
 #: Joint names of the trajectory, axis order 0 = azimuth, 1 = elevation (docs/design.md).
 JOINT_NAMES = ('azimuth_joint', 'elevation_joint')
 
+# What a received trajectory may be (table_from_knots refuses the rest, naming it): issue 18,
+# a supervisor plan stamped before sim time had started (t0 < 0) made the lockstep plant
+# publish a negative /clock, and rclpy's time source killed every sim-time node.
+#: Stamps after 1970 and before 2100. [ns]
+MAX_STAMP_NS = 4_102_444_800 * 1_000_000_000
+#: Knot spacing between 1 ms and a day. [ns]
+MIN_STEP_NS, MAX_STEP_NS = 1_000_000, 86_400 * 1_000_000_000
+#: At most a million knots and 400 days.
+MAX_KNOTS, MAX_DURATION_S = 1_000_000, 400 * 86_400.0
+#: Joint bounds of a plausible reference: two turns of azimuth (a cable wrap), 10 rad/s and
+#: 1000 rad/s^2 (the sun moves at 7e-5 rad/s; the supervisor slews at under 1 rad/s).
+MAX_POSITION_RAD, MAX_VELOCITY_RAD_S, MAX_ACCELERATION_RAD_S2 = 4.0 * math.pi, 10.0, 1000.0
+
 # Follower status.
 REF_OK = 0          # inside the window
 REF_BEFORE = 1      # before the window: the first knot held (zero rates); not a fault
@@ -162,7 +175,9 @@ def table_from_knots(knots):
     Raises
     ------
     InputError
-        If the knots are too few, not finite, or the arrays disagree in shape (naming what).
+        If the knots are too few, not finite, beyond the plausible bounds (MAX_POSITION_RAD,
+        MAX_VELOCITY_RAD_S, MAX_ACCELERATION_RAD_S2), or the arrays disagree in shape
+        (naming what).
 
     """
     pos = np.asarray(knots.positions, dtype=np.float64)
@@ -177,6 +192,12 @@ def table_from_knots(knots):
     for name, array in (('positions', pos), ('velocities', vel), ('accelerations', acc)):
         if not np.all(np.isfinite(array)):
             raise InputError(f'{name} has non-finite values')
+    for name, array, bound in (('positions', pos, MAX_POSITION_RAD),
+                               ('velocities', vel, MAX_VELOCITY_RAD_S),
+                               ('accelerations', acc, MAX_ACCELERATION_RAD_S2)):
+        worst = float(np.max(np.abs(array)))
+        if worst > bound:
+            raise InputError(f'{name} reach {worst:.6g}, beyond the plausible {bound:.6g}')
     step_ns = int(knots.step_ns)
     if step_ns <= 0:
         raise InputError(f'step_ns={step_ns} must be positive')
@@ -219,7 +240,10 @@ def knots_from_uniform_points(t0_ns, times_from_start_ns, positions, velocities,
     Raises
     ------
     InputError
-        If the grid does not start at 0 or is not uniform.
+        If the grid does not start at 0 or is not uniform, its spacing or length is beyond
+        MIN/MAX_STEP_NS, MAX_KNOTS or MAX_DURATION_S, or the stamp is not between 1970 and
+        2100 (what a received trajectory must be; :func:`table_from_knots` checks the
+        values).
 
     """
     times = np.asarray(times_from_start_ns, dtype=np.int64)
@@ -231,6 +255,16 @@ def knots_from_uniform_points(t0_ns, times_from_start_ns, positions, velocities,
     if step <= 0 or np.any(np.diff(times) != step):
         raise InputError('trajectory points must be on a uniform grid of time_from_start '
                          "(the reference table's knots)")
+    if not MIN_STEP_NS <= step <= MAX_STEP_NS:
+        raise InputError(f'knots every {step} ns: the spacing must be between {MIN_STEP_NS} '
+                         f'and {MAX_STEP_NS} ns')
+    if times.size > MAX_KNOTS or (times.size - 1) * step / 1e9 > MAX_DURATION_S:
+        raise InputError(f'{times.size} knots every {step / 1e9:g} s: more than {MAX_KNOTS} '
+                         f'knots or {MAX_DURATION_S / 86400:g} days')
+    t0_ns = int(t0_ns)
+    if not 0 < t0_ns < MAX_STAMP_NS:
+        raise InputError(f'stamp {t0_ns / 1e9:.3f} s is not between 1970 and 2100 (sent before '
+                         "the graph's time had started?)")
     return Knots(int(t0_ns), step, np.asarray(positions, dtype=np.float64),
                  np.asarray(velocities, dtype=np.float64),
                  np.asarray(accelerations, dtype=np.float64))

@@ -184,21 +184,32 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ inputs
     def on_trajectory(self, msg):
-        """Take a new reference trajectory (knots of the table)."""
+        """
+        Take a new reference trajectory (knots of the table), or refuse it.
+
+        A refused trajectory (malformed, badly stamped, absurd knots, or ending before the
+        node's time: docs/graph.md, "Bad input") drops the reference: the controller sends its
+        safe command with an ERROR diagnostic until a good one arrives. It never follows a plan
+        it cannot check, and it never keeps following one that a newer plan replaced.
+        """
         try:
             knots = trajectory.knots_from_uniform_points(
                 msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
                 [p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec
                  for p in msg.points],
                 *_ordered(msg))
-            self.loop.follower.set_knots(knots)
-        except (ValueError, IndexError) as error:
-            self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
-                                 diagnostics.ERROR)
+            table = trajectory.table_from_knots(knots)
+            now_ns = self.get_clock().now().nanoseconds
+            if now_ns > 0 and table.end_ns < now_ns:
+                raise ValueError(f'it ended {(now_ns - table.end_ns) / 1e9:.3f} s before now')
+        except (ValueError, IndexError, TypeError) as error:
+            self.loop.follower.table = None
+            self.problems.report('bad_trajectory', f'reference trajectory refused: {error}; '
+                                 'safe command until a good one arrives', diagnostics.ERROR)
             return
+        self.loop.follower.table = table
         self.problems.clear('bad_trajectory')
         settle_memory()
-        table = self.loop.follower.table
         self.get_logger().info(f'reference trajectory: {table.n_knots} knots over '
                                f'{table.duration_s:.0f} s')
 

@@ -158,8 +158,9 @@ class PlantNode(Node):
         try:
             self.follower.set_knots(position_knots(msg))
             settle_memory()
-        except (ValueError, IndexError) as error:
-            self.problems.report('bad_trajectory', f'reference trajectory refused: {error}')
+        except (ValueError, IndexError, TypeError) as error:
+            self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
+                                 diagnostics.ERROR)
 
     def try_start(self):
         """Start once the reference (or a given pose) and, in lockstep, the consumers are in."""

@@ -256,8 +256,9 @@ class Stm32BridgeNode(Node):
         try:
             self.follower.set_knots(position_knots(msg))
             settle_memory()
-        except (ValueError, IndexError) as error:
-            self.problems.report('bad_trajectory', f'reference trajectory refused: {error}')
+        except (ValueError, IndexError, TypeError) as error:
+            self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
+                                 diagnostics.ERROR)
 
     # ------------------------------------------------------------------ the port
     def open_port(self):

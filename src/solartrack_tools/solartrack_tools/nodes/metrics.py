@@ -113,7 +113,7 @@ class MetricsNode(Node):
                 [[p.accelerations[i] for i in index] for p in msg.points])
             self.live.set_knots(knots)
             settle_memory()
-        except (ValueError, IndexError) as error:
+        except (ValueError, IndexError, TypeError) as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
                                  diagnostics.ERROR)
 

@@ -370,6 +370,13 @@ class SupervisorNode(Node):
         """Run one operator request through the core; return its Reply."""
         if self.state is None:
             return sv.Reply(False, 'refused: no sun trajectory yet')
+        if self.get_clock().now().nanoseconds <= 0 and self.js_stamp_ns <= 0:
+            # Sim time before the plant's first /clock is 0: a plan made now would be stamped
+            # 50 years before the window (issue 18: an early STOW killed the graph).
+            reply = sv.Reply(False, "refused: the graph's time has not started (no /clock and "
+                             'no joint states yet); try again once the plant steps')
+            self.get_logger().info(f'request {what!r}: {reply.message}')
+            return reply
         if self.alive():
             reply = sv.Reply(False, 'refused: the supervisor is catching up after a pause of '
                              "its own (the graph's time not known yet); try again")
