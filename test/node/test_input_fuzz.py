@@ -12,9 +12,9 @@ shells turn those refusals into the safe command and an ERROR diagnostic
 
 import math
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+import numpy as np
 from solartrack_bag import CdrError
 from solartrack_control.nodes.messages import MeasurementReader
 from solartrack_ephemeris import trajectory

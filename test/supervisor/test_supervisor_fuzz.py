@@ -8,9 +8,9 @@ the plan that results is finite wherever the core gives a reference (none in FAU
 
 import math
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+import numpy as np
 from solartrack_ephemeris import shaping
 from solartrack_tools import supervisor as sv
 from sup_harness import synthetic_sun
