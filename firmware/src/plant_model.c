@@ -65,6 +65,73 @@ static void coulomb(double fc, double d, double h, double v_old, double v_new, d
     *dq_out = 0.5 * h * (v - v_new);
 }
 
+/* Classical RK4 on x' = [qd, qdd(q2, qd)] (Eqs. (39)-(40)); q1 does not enter (plant._rk4). */
+static void rk4(const double *p, double q1, double q2, double v1, double v2, double f1,
+                double f2, double e1, double e2, double h, double *nq1, double *nq2,
+                double *nv1, double *nv2)
+{
+    double a1, b1, a2, b2, a3, b3, a4, b4;
+    accel(p, q2, v1, v2, f1, f2, e1, e2, &a1, &b1);
+    double k1q1 = v1;
+    double k1q2 = v2;
+    accel(p, q2 + 0.5 * h * k1q2, v1 + 0.5 * h * a1, v2 + 0.5 * h * b1, f1, f2, e1, e2, &a2,
+          &b2);
+    double k2q1 = v1 + 0.5 * h * a1;
+    double k2q2 = v2 + 0.5 * h * b1;
+    accel(p, q2 + 0.5 * h * k2q2, v1 + 0.5 * h * a2, v2 + 0.5 * h * b2, f1, f2, e1, e2, &a3,
+          &b3);
+    double k3q1 = v1 + 0.5 * h * a2;
+    double k3q2 = v2 + 0.5 * h * b2;
+    accel(p, q2 + h * k3q2, v1 + h * a3, v2 + h * b3, f1, f2, e1, e2, &a4, &b4);
+    double k4q1 = v1 + h * a3;
+    double k4q2 = v2 + h * b3;
+    double w = h / 6.0;
+    *nq1 = q1 + w * (k1q1 + 2.0 * k2q1 + 2.0 * k3q1 + k4q1);
+    *nq2 = q2 + w * (k1q2 + 2.0 * k2q2 + 2.0 * k3q2 + k4q2);
+    *nv1 = v1 + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    *nv2 = v2 + w * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+}
+
+/* A bound of the spectral radius of Eq. (38)'s Jacobian (plant.stiffness_bound). */
+double sim_stiffness_bound(const double *p, double q2, double v1, double v2, double f1,
+                           double f2, double e1, double e2)
+{
+    (void)f2;
+    (void)e2;
+    double c = cos(q2);
+    double s = sin(q2);
+    double a = p[SIM_P_A];
+    double ix2 = p[SIM_P_IX2];
+    double k = fabs((a - ix2) * c * s);
+    double kp = fabs(a - ix2);
+    double d11 = a * c * c + ix2 * s * s + p[SIM_P_C0];
+    double d22 = p[SIM_P_D22];
+    double sigma = p[SIM_P_SIGMA];
+    double n1 = fabs(f1) + sigma * k * fabs(v1 * v2) + p[SIM_P_B1] * fabs(v1);
+    if (p[SIM_P_LEVEL] != 0.0) {
+        n1 += fabs(e1);
+    }
+    double av = fmax((sigma * k * (fabs(v1) + fabs(v2)) + p[SIM_P_B1]) / d11,
+                     (2.0 * k * fabs(v1) + p[SIM_P_B2]) / d22);
+    double aq = fmax((sigma * kp * fabs(v1 * v2) + 2.0 * k * n1 / d11) / d11,
+                     (kp * v1 * v1 + p[SIM_P_MGL] * fabs(s)) / d22);
+    return av + sqrt(aq);
+}
+
+/* Sub-steps of one step (plant._substeps): h / n times the bound at most 2. */
+static int substeps(const double *p, double q2, double v1, double v2, double f1, double f2,
+                    double e1, double e2, double h)
+{
+    double lam_h = h * sim_stiffness_bound(p, q2, v1, v2, f1, f2, e1, e2);
+    if (!(lam_h > SIM_SUBSTEP_LAMBDA_H)) {
+        return 1;
+    }
+    if (lam_h > SIM_STEP_MAX_SUBSTEPS * SIM_SUBSTEP_LAMBDA_H) {
+        return SIM_STEP_MAX_SUBSTEPS + 1;
+    }
+    return (int)ceil(lam_h / SIM_SUBSTEP_LAMBDA_H);
+}
+
 static bool finite4(double a, double b, double c, double d)
 {
     return isfinite(a) && isfinite(b) && isfinite(c) && isfinite(d);
@@ -100,27 +167,27 @@ int sim_plant_step(const double *p, const double *x, const double *in, double dt
     }
 
     double h = dt_s;
-    double a1, b1, a2, b2, a3, b3, a4, b4;
-    /* Classical RK4 on x' = [qd, qdd(q2, qd)] (Eqs. (39)-(40)); q1 does not enter. */
-    accel(p, q2, v1, v2, f1, f2, e1, e2, &a1, &b1);
-    double k1q1 = v1;
-    double k1q2 = v2;
-    accel(p, q2 + 0.5 * h * k1q2, v1 + 0.5 * h * a1, v2 + 0.5 * h * b1, f1, f2, e1, e2, &a2,
-          &b2);
-    double k2q1 = v1 + 0.5 * h * a1;
-    double k2q2 = v2 + 0.5 * h * b1;
-    accel(p, q2 + 0.5 * h * k2q2, v1 + 0.5 * h * a2, v2 + 0.5 * h * b2, f1, f2, e1, e2, &a3,
-          &b3);
-    double k3q1 = v1 + 0.5 * h * a2;
-    double k3q2 = v2 + 0.5 * h * b2;
-    accel(p, q2 + h * k3q2, v1 + h * a3, v2 + h * b3, f1, f2, e1, e2, &a4, &b4);
-    double k4q1 = v1 + h * a3;
-    double k4q2 = v2 + h * b3;
-    double w = h / 6.0;
-    double nq1 = q1 + w * (k1q1 + 2.0 * k2q1 + 2.0 * k3q1 + k4q1);
-    double nq2 = q2 + w * (k1q2 + 2.0 * k2q2 + 2.0 * k3q2 + k4q2);
-    double nv1 = v1 + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-    double nv2 = v2 + w * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+    int n = substeps(p, q2, v1, v2, f1, f2, e1, e2, h);
+    double nq1, nq2, nv1, nv2;
+    if (n == 1) {
+        rk4(p, q1, q2, v1, v2, f1, f2, e1, e2, h, &nq1, &nq2, &nv1, &nv2);
+    } else if (n > SIM_STEP_MAX_SUBSTEPS) {
+        x_out[0] = q1;
+        x_out[1] = q2;
+        x_out[2] = v1;
+        x_out[3] = v2;
+        return SIM_STATUS_STIFF;
+    } else {
+        /* Stiff motion (a fast spin near d11's minimum): n equal sub-steps, inputs held. */
+        double hs = h / n;
+        nq1 = q1;
+        nq2 = q2;
+        nv1 = v1;
+        nv2 = v2;
+        for (int i = 0; i < n; ++i) {
+            rk4(p, nq1, nq2, nv1, nv2, f1, f2, e1, e2, hs, &nq1, &nq2, &nv1, &nv2);
+        }
+    }
 
     if (p[SIM_P_FC1] > 0.0) {
         double dq;
@@ -133,6 +200,22 @@ int sim_plant_step(const double *p, const double *x, const double *in, double dt
         bool stuck;
         coulomb(p[SIM_P_FC2], p[SIM_P_D22], h, v2, nv2, &nv2, &dq, &stuck);
         nq2 = stuck ? q2 + dq : nq2 + dq;
+    }
+
+    /* Inelastic end stops: a joint past one rests on it, its speed into it lost. */
+    if (nq1 < p[SIM_P_STOP_LO1]) {
+        nq1 = p[SIM_P_STOP_LO1];
+        nv1 = fmax(nv1, 0.0);
+    } else if (nq1 > p[SIM_P_STOP_HI1]) {
+        nq1 = p[SIM_P_STOP_HI1];
+        nv1 = fmin(nv1, 0.0);
+    }
+    if (nq2 < p[SIM_P_STOP_LO2]) {
+        nq2 = p[SIM_P_STOP_LO2];
+        nv2 = fmax(nv2, 0.0);
+    } else if (nq2 > p[SIM_P_STOP_HI2]) {
+        nq2 = p[SIM_P_STOP_HI2];
+        nv2 = fmin(nv2, 0.0);
     }
 
     if (!finite4(nq1, nq2, nv1, nv2)) {

@@ -40,13 +40,19 @@ extern "C" {
 #define SIM_P_FC1 9
 #define SIM_P_FC2 10
 #define SIM_P_RATE_MAX 11
-#define SIM_PLANT_N_PARAMS 12
+#define SIM_P_STOP_LO1 12
+#define SIM_P_STOP_HI1 13
+#define SIM_P_STOP_LO2 14
+#define SIM_P_STOP_HI2 15
+#define SIM_PLANT_N_PARAMS 16
 #define SIM_STATUS_OK 0
 #define SIM_STATUS_BAD_INPUT 1
 #define SIM_STATUS_BAD_DT 2
 #define SIM_STATUS_STIFF 3
 #define SIM_STATUS_BAD_STATE 4
 #define SIM_RK4_REAL_STABILITY 2.785
+#define SIM_SUBSTEP_LAMBDA_H 2.0
+#define SIM_STEP_MAX_SUBSTEPS 100000
 
 /* solartrack_sim.actuator: parameter and output layouts. */
 #define SIM_A_MODE 0
@@ -100,6 +106,9 @@ int sim_encoder(const double *p, const double *q_true_rad, const double *noise, 
  * paper's plant behind the voltage-mode drive. */
 #define SIM_MAX_SUBSTEPS 1000
 int sim_substeps(const double *plant_p, double dt_s);
+/* solartrack_sim.plant.stiffness_bound: the bound the step's own sub-steps are chosen by. */
+double sim_stiffness_bound(const double *p, double q2, double v1, double v2, double f1,
+                           double f2, double e1, double e2);
 
 typedef struct {
     /* The two drives (docs/protocol.md, "Two drive modes"), as solartrack_sim.board has them:

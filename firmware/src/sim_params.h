@@ -17,7 +17,7 @@
 #define SIM_CASE "test_bed"
 
 /* Duties: the voltage-mode drive and the plant with its back-EMF damping. */
-static const double SIM_PLANT_P[12] = {
+static const double SIM_PLANT_P[16] = {
     0x1.3f76e36138d50p-8, /* A = 0.0048746399999999995 */
     0x1.4f8b588e368f1p-15, /* IX2 = 4e-05 */
     0x1.3ce2089e34330p-7, /* C0 = 0.009670499999999999 */
@@ -30,6 +30,10 @@ static const double SIM_PLANT_P[12] = {
     0x1.ef38eea1c01f9p-4, /* FC1 = 0.12090390410958908 */
     0x1.ef38eea1c01f9p-4, /* FC2 = 0.12090390410958908 */
     0x1.501fd6681f27fp+8, /* RATE_MAX = 336.1243653369965 */
+    -0x1.921fb54442d18p+0, /* STOP_LO1 = -1.5707963267948966 */
+    0x1.f6a7a2955385ep+2, /* STOP_HI1 = 7.853981633974483 */
+    -0x1.921fb54442d18p+0, /* STOP_LO2 = -1.5707963267948966 */
+    0x1.521fb54442d18p+1, /* STOP_HI2 = 2.641592653589793 */
 };
 
 static const double SIM_ACT_P[12] = {
@@ -48,7 +52,7 @@ static const double SIM_ACT_P[12] = {
 };
 
 /* Currents: the current loop (torque mode) and the plant without the damping. */
-static const double SIM_PLANT_CURRENT_P[12] = {
+static const double SIM_PLANT_CURRENT_P[16] = {
     0x1.3f76e36138d50p-8, /* A = 0.0048746399999999995 */
     0x1.4f8b588e368f1p-15, /* IX2 = 4e-05 */
     0x1.3ce2089e34330p-7, /* C0 = 0.009670499999999999 */
@@ -61,6 +65,10 @@ static const double SIM_PLANT_CURRENT_P[12] = {
     0x1.ef38eea1c01f9p-4, /* FC1 = 0.12090390410958908 */
     0x1.ef38eea1c01f9p-4, /* FC2 = 0.12090390410958908 */
     0x1.9ce5c218b7b74p+2, /* RATE_MAX = 6.451523327005692 */
+    -0x1.921fb54442d18p+0, /* STOP_LO1 = -1.5707963267948966 */
+    0x1.f6a7a2955385ep+2, /* STOP_HI1 = 7.853981633974483 */
+    -0x1.921fb54442d18p+0, /* STOP_LO2 = -1.5707963267948966 */
+    0x1.521fb54442d18p+1, /* STOP_HI2 = 2.641592653589793 */
 };
 
 static const double SIM_ACT_CURRENT_P[12] = {

@@ -34,7 +34,7 @@ HEADER = HERE.parent / 'src' / 'sim_params.h'
 CASE = 'test_bed'
 
 PLANT_NAMES = ('A', 'IX2', 'C0', 'D22', 'MGL', 'SIGMA', 'LEVEL', 'B1', 'B2', 'FC1', 'FC2',
-               'RATE_MAX')
+               'RATE_MAX', 'STOP_LO1', 'STOP_HI1', 'STOP_LO2', 'STOP_HI2')
 ACT_NAMES = ('MODE', 'VS', 'N', 'ETA', 'KT', 'R', 'TAU_LIM', 'I_LIM', 'RB', 'IQ',
              'P_OVERHEAD', 'REGEN')
 ENC_NAMES = ('QUANTUM', 'OFFSET1', 'OFFSET2', 'CENTRE', 'NOISE', 'STAGE')
@@ -77,7 +77,7 @@ def render(case=CASE):
             or len(arrays['enc_p']) != len(ENC_NAMES):
         raise SystemExit('gen_sim_params: the Python parameter layouts changed; update '
                          'firmware/src/plant_model.h and this script')
-    if (plant.N_PARAMS, actuator.N_PARAMS, encoder.N_PARAMS) != (12, 12, 6):
+    if (plant.N_PARAMS, actuator.N_PARAMS, encoder.N_PARAMS) != (16, 12, 6):
         raise SystemExit('gen_sim_params: parameter counts changed')
     plant_with_emf = actuator.with_back_emf(setup.plant_config, setup.actuator_config)
     lines = [

@@ -38,6 +38,8 @@ def lib(host_build):
     library.sim_encoder.restype = ctypes.c_int
     library.sim_substeps.argtypes = [DOUBLE_P, ctypes.c_double]
     library.sim_substeps.restype = ctypes.c_int
+    library.sim_stiffness_bound.argtypes = [DOUBLE_P] + [ctypes.c_double] * 7
+    library.sim_stiffness_bound.restype = ctypes.c_double
     library.sim_duty_to_torque.argtypes = [DOUBLE_P, ctypes.c_int16]
     library.sim_duty_to_torque.restype = ctypes.c_double
     library.sim_current_to_torque.argtypes = [DOUBLE_P, ctypes.c_int16]
@@ -89,6 +91,10 @@ def random_plant_params(rng):
     p[sp.P_FC1], p[sp.P_FC2] = rng.uniform(0.0, 0.5, 2) * rng.integers(0, 2, 2)
     d11_min = min(p[sp.P_A], p[sp.P_IX2]) + p[sp.P_C0]
     p[sp.P_RATE_MAX] = max(p[sp.P_B1] / d11_min, p[sp.P_B2] / p[sp.P_D22])
+    # End stops: none, or somewhere in the states drawn (both sides of each axis).
+    for lo, hi in ((sp.P_STOP_LO1, sp.P_STOP_HI1), (sp.P_STOP_LO2, sp.P_STOP_HI2)):
+        p[lo], p[hi] = ((-math.inf, math.inf) if rng.integers(0, 2) else
+                        (rng.uniform(-3.5, -0.5), rng.uniform(0.5, 3.5)))
     return p
 
 
@@ -112,6 +118,26 @@ def test_plant_step_matches_plant_step_kernel(lib):
         assert status_c == status_py, (k, status_c, status_py)
         worst = max(worst, assert_close(x_c, x_py, f'step {k}'))
         n += 1
+    # Stiff motion: a fast spin near d11's minimum (q2 near +-pi/2), where the step splits into
+    # sub-steps (plant.stiffness_bound), and states past the end stops.
+    substepped = 0
+    stiff_arrays = [cases.plant_setup(case).arrays['plant_p'] for case in cases.CASES]
+    for k in range(600):
+        params = f64(stiff_arrays[k % len(stiff_arrays)])
+        q2 = rng.choice([-1.0, 1.0]) * (0.5 * math.pi - rng.uniform(0.0, 0.3))
+        x = f64([rng.uniform(-3.0, 9.0), q2, *rng.uniform(-500.0, 500.0, 2)])
+        u = f64([*rng.uniform(-2.5, 2.5, 2), 0.0, 0.0])
+        dt = 1e-3
+        x_py, x_c = np.empty(4), np.empty(4)
+        status_py = sp.plant_step_kernel(params, x, u, dt, x_py)
+        assert lib.sim_plant_step(ptr(params), ptr(x), ptr(u), dt, ptr(x_c)) == status_py
+        assert status_py == sp.STATUS_OK and np.all(np.isfinite(x_py))
+        worst = max(worst, assert_close(x_c, x_py, f'stiff step {k}'))
+        bound = sp.stiffness_bound(params, x[1], x[2], x[3], u[0], u[1], 0.0, 0.0)
+        assert lib.sim_stiffness_bound(ptr(params), x[1], x[2], x[3], u[0], u[1], 0.0, 0.0) \
+            == pytest.approx(bound, rel=1e-14)
+        substepped += bound * dt > sp.SUBSTEP_LAMBDA_H
+    assert substepped > 200, substepped
     # Non-finite inputs and a bad step size: the same status, the state unchanged.
     params = f64(arrays[0])
     for x, u, dt in [([math.nan, 0, 0, 0], [0, 0, 0, 0], 1e-3),

@@ -29,9 +29,9 @@ from solartrack_ephemeris.errors import InputError
 #: Joint names of the trajectory, axis order 0 = azimuth, 1 = elevation (docs/design.md).
 JOINT_NAMES = ('azimuth_joint', 'elevation_joint')
 
-# What a received trajectory may be (table_from_knots refuses the rest, naming it): issue 18,
-# a supervisor plan stamped before sim time had started (t0 < 0) made the lockstep plant
-# publish a negative /clock, and rclpy's time source killed every sim-time node.
+# What a received trajectory may be (knots_from_uniform_points refuses the rest, naming it).
+# Issue 18: a supervisor plan stamped before sim time had started (t0 < 0) made the lockstep
+# plant publish a negative /clock, and rclpy's time source killed every sim-time node.
 #: Stamps after 1970 and before 2100. [ns]
 MAX_STAMP_NS = 4_102_444_800 * 1_000_000_000
 #: Knot spacing between 1 ms and a day. [ns]
@@ -175,9 +175,7 @@ def table_from_knots(knots):
     Raises
     ------
     InputError
-        If the knots are too few, not finite, beyond the plausible bounds (MAX_POSITION_RAD,
-        MAX_VELOCITY_RAD_S, MAX_ACCELERATION_RAD_S2), or the arrays disagree in shape
-        (naming what).
+        If the knots are too few, not finite, or the arrays disagree in shape (naming what).
 
     """
     pos = np.asarray(knots.positions, dtype=np.float64)
@@ -192,12 +190,6 @@ def table_from_knots(knots):
     for name, array in (('positions', pos), ('velocities', vel), ('accelerations', acc)):
         if not np.all(np.isfinite(array)):
             raise InputError(f'{name} has non-finite values')
-    for name, array, bound in (('positions', pos, MAX_POSITION_RAD),
-                               ('velocities', vel, MAX_VELOCITY_RAD_S),
-                               ('accelerations', acc, MAX_ACCELERATION_RAD_S2)):
-        worst = float(np.max(np.abs(array)))
-        if worst > bound:
-            raise InputError(f'{name} reach {worst:.6g}, beyond the plausible {bound:.6g}')
     step_ns = int(knots.step_ns)
     if step_ns <= 0:
         raise InputError(f'step_ns={step_ns} must be positive')
@@ -241,9 +233,10 @@ def knots_from_uniform_points(t0_ns, times_from_start_ns, positions, velocities,
     ------
     InputError
         If the grid does not start at 0 or is not uniform, its spacing or length is beyond
-        MIN/MAX_STEP_NS, MAX_KNOTS or MAX_DURATION_S, or the stamp is not between 1970 and
-        2100 (what a received trajectory must be; :func:`table_from_knots` checks the
-        values).
+        MIN/MAX_STEP_NS, MAX_KNOTS or MAX_DURATION_S, the stamp is not between 1970 and
+        2100, or the knots are not (m, 2), not finite or beyond the plausible bounds
+        (MAX_POSITION_RAD, MAX_VELOCITY_RAD_S, MAX_ACCELERATION_RAD_S2): what a received
+        trajectory must be.
 
     """
     times = np.asarray(times_from_start_ns, dtype=np.int64)
@@ -265,9 +258,20 @@ def knots_from_uniform_points(t0_ns, times_from_start_ns, positions, velocities,
     if not 0 < t0_ns < MAX_STAMP_NS:
         raise InputError(f'stamp {t0_ns / 1e9:.3f} s is not between 1970 and 2100 (sent before '
                          "the graph's time had started?)")
-    return Knots(int(t0_ns), step, np.asarray(positions, dtype=np.float64),
-                 np.asarray(velocities, dtype=np.float64),
-                 np.asarray(accelerations, dtype=np.float64))
+    arrays = []
+    for name, values, bound in (('positions', positions, MAX_POSITION_RAD),
+                                ('velocities', velocities, MAX_VELOCITY_RAD_S),
+                                ('accelerations', accelerations, MAX_ACCELERATION_RAD_S2)):
+        array = np.asarray(values, dtype=np.float64)
+        if array.shape != (times.size, 2):
+            raise InputError(f'{name} has shape {array.shape}, expected ({times.size}, 2)')
+        if not np.all(np.isfinite(array)):
+            raise InputError(f'{name} has non-finite values')
+        worst = float(np.max(np.abs(array)))
+        if worst > bound:
+            raise InputError(f'{name} reach {worst:.6g}, beyond the plausible {bound:.6g}')
+        arrays.append(array)
+    return Knots(t0_ns, step, *arrays)
 
 
 class ReferenceFollower:

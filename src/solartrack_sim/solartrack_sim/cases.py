@@ -94,6 +94,15 @@ class PlantSetup(NamedTuple):
 DRIVES = ('case', 'voltage')
 
 
+#: The tracker's mechanical end stops in every case (PlantConfig.end_stops_rad, inelastic):
+#: azimuth a quarter turn beyond the supervisor's cable wrap [0, 2 pi]; elevation from
+#: straight down (the arm resting against the base) to 151 deg, folded past the zenith, so
+#: that the recovery study's starts (up to 1 rad above the 12:00 reference, 133 deg) are
+#: inside. No run of the paper's scenarios reaches them: inside, the plant is Eq. (38) bit
+#: for bit (docs/sim.md, "End stops"). [rad]
+END_STOPS_RAD = ((-0.5 * math.pi, 2.5 * math.pi), (-0.5 * math.pi, math.pi - 0.5))
+
+
 def plant_setup(case='undisturbed', sensor='encoder', noise_std_rad=0.0, drive='case'):
     """
     Configure the plant side of a case.
@@ -141,6 +150,7 @@ def plant_setup(case='undisturbed', sensor='encoder', noise_std_rad=0.0, drive='
         actuator_config = ActuatorConfig.paper()
         wind_config = None
         chen_config = ChenConfig.paper() if case == 'disturbed' else None
+    plant_config = dataclasses.replace(plant_config, end_stops_rad=END_STOPS_RAD)
     if drive == 'voltage':
         actuator_config = ActuatorConfig.test_bed()
     if sensor == 'encoder':

@@ -89,7 +89,11 @@ P_B2 = 8         # viscous friction, elevation [N m s/rad]
 P_FC1 = 9        # Coulomb friction, azimuth [N m]
 P_FC2 = 10       # Coulomb friction, elevation [N m]
 P_RATE_MAX = 11  # largest damping rate b_i / d_ii over all q2 [1/s]
-N_PARAMS = 12
+P_STOP_LO1 = 12  # azimuth end stops, lower and upper (-inf, inf: none) [rad]
+P_STOP_HI1 = 13
+P_STOP_LO2 = 14  # elevation end stops [rad]
+P_STOP_HI2 = 15
+N_PARAMS = 16
 
 # Return codes of plant_step_kernel.
 STATUS_OK = 0
@@ -100,6 +104,14 @@ STATUS_BAD_STATE = 4      # the state is NaN or infinite (on entry or after the 
 
 #: RK4's stability bound on the negative real axis, |lambda dt| <= 2.785.
 RK4_REAL_STABILITY = 2.785
+#: Sub-step criterion (docs/sim.md, "Stiff motion"): a step is split into n equal RK4
+#: sub-steps so that h / n times the bound of the local Jacobian's spectral radius is at most
+#: this: inside RK4's stability region with a 30 % margin (its limits are 2.785 on the
+#: negative real axis and 2.83 on the imaginary one; |R(2i)| = 0.75, |R(-2)| = 0.33).
+SUBSTEP_LAMBDA_H = 2.0
+#: Most sub-steps of one step; beyond, the step is refused (STATUS_STIFF). At the speeds a
+#: bounded torque can reach in a day (docs/sim.md) the count stays below 1000.
+MAX_SUBSTEPS = 100000
 
 _LEVELS = ('acceleration', 'torque')
 _CORIOLIS = ('lagrangian', 'printed')
@@ -147,6 +159,10 @@ class PlantConfig:
         (see :func:`solartrack_sim.actuator.with_back_emf`). [N m s/rad]
     coulomb_nm : float or (float, float)
         Coulomb friction per axis (set-valued, with exact sticking). [N m]
+    end_stops_rad : ((float, float), (float, float))
+        Mechanical end stops per axis (lower, upper), inelastic: a joint that reaches one
+        stops there (its speed into the stop is lost). Default none (infinite); the
+        simulation cases give the tracker's (solartrack_sim.cases.END_STOPS_RAD). [rad]
 
     """
 
@@ -168,6 +184,7 @@ class PlantConfig:
     rotor_inertia_kg_m2: tuple = (0.0, 0.0)
     viscous_nm_s_rad: tuple = (0.0, 0.0)
     coulomb_nm: tuple = (0.0, 0.0)
+    end_stops_rad: tuple = ((-math.inf, math.inf), (-math.inf, math.inf))
 
     def __post_init__(self):
         for name in ('m1_kg', 'l1_m', 'lcm1_m', 'm2_kg', 'l2_m', 'lcm2_m', 'gravity_m_s2'):
@@ -183,6 +200,16 @@ class PlantConfig:
         for name in ('rotor_inertia_kg_m2', 'viscous_nm_s_rad', 'coulomb_nm'):
             object.__setattr__(self, name, _validate.pair(
                 name, getattr(self, name), _validate.non_negative))
+        stops = self.end_stops_rad
+        try:
+            stops = tuple((float(lo), float(hi)) for lo, hi in stops)
+        except (TypeError, ValueError):
+            stops = None
+        if (stops is None or len(stops) != 2
+                or any(math.isnan(lo) or math.isnan(hi) or not lo < hi for lo, hi in stops)):
+            _validate.fail('end_stops_rad', self.end_stops_rad,
+                           'must be two (lower, upper) pairs with lower < upper')
+        object.__setattr__(self, 'end_stops_rad', stops)
         # d11 = a cos^2 + Ix2 sin^2 + c0 ranges over [min(a, Ix2) + c0, max(a, Ix2) + c0].
         if self.d11_min_kg_m2 <= 0.0:
             _validate.fail('iy1_kg_m2', self.iy1_kg_m2,
@@ -295,6 +322,7 @@ class PlantConfig:
         p[P_FC1], p[P_FC2] = self.coulomb_nm
         p[P_RATE_MAX] = max(self.viscous_nm_s_rad[0] / self.d11_min_kg_m2,
                             self.viscous_nm_s_rad[1] / self.d22_kg_m2)
+        (p[P_STOP_LO1], p[P_STOP_HI1]), (p[P_STOP_LO2], p[P_STOP_HI2]) = self.end_stops_rad
         return p
 
     def max_stable_dt_s(self):
@@ -360,6 +388,73 @@ def _coulomb(fc, d, h, v_old, v_new):
 
 
 @numba.njit(cache=True, error_model='numpy')
+def _rk4(params, q1, q2, v1, v2, f1, f2, e1, e2, h):
+    # Classical RK4 on x' = [qd, qdd(q2, qd)] (Eqs. (39)-(40)); q1 does not enter.
+    a1, b1 = _accel(params, q2, v1, v2, f1, f2, e1, e2)
+    k1q1 = v1
+    k1q2 = v2
+    a2, b2 = _accel(params, q2 + 0.5 * h * k1q2, v1 + 0.5 * h * a1, v2 + 0.5 * h * b1,
+                    f1, f2, e1, e2)
+    k2q1 = v1 + 0.5 * h * a1
+    k2q2 = v2 + 0.5 * h * b1
+    a3, b3 = _accel(params, q2 + 0.5 * h * k2q2, v1 + 0.5 * h * a2, v2 + 0.5 * h * b2,
+                    f1, f2, e1, e2)
+    k3q1 = v1 + 0.5 * h * a2
+    k3q2 = v2 + 0.5 * h * b2
+    a4, b4 = _accel(params, q2 + h * k3q2, v1 + h * a3, v2 + h * b3, f1, f2, e1, e2)
+    k4q1 = v1 + h * a3
+    k4q2 = v2 + h * b3
+    w = h / 6.0
+    return (q1 + w * (k1q1 + 2.0 * k2q1 + 2.0 * k3q1 + k4q1),
+            q2 + w * (k1q2 + 2.0 * k2q2 + 2.0 * k3q2 + k4q2),
+            v1 + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+            v2 + w * (b1 + 2.0 * b2 + 2.0 * b3 + b4))
+
+
+@numba.njit(cache=True, error_model='numpy')
+def stiffness_bound(params, q2, v1, v2, f1, f2, e1, e2):
+    """
+    Return a bound of the spectral radius of Eq. (38)'s Jacobian at a state. [1/s].
+
+    For x' = [v, a(q2, v)] the eigenvalues of [[0, I], [A_q, A_v]] are bounded by
+    ||A_v|| + sqrt(||A_q||) (infinity norms; for a scalar q'' = alpha q' + beta q,
+    |lambda| <= |alpha| + sqrt(|beta|)). With k = (a - Ix2) cos q2 sin q2, d11' = -2 k and
+    |k'| <= |a - Ix2| (docs/sim.md, "Stiff motion"):
+
+    - row 1: A_v = (sigma k v2 - b1, sigma k v1) / d11,
+      A_q = sigma k' v1 v2 / d11 + 2 k n1 / d11^2;
+    - row 2: A_v = (-2 k v1, -b2) / d22, A_q = (-k' v1^2 + m g l sin q2) / d22.
+    """
+    c = math.cos(q2)
+    s = math.sin(q2)
+    a = params[P_A]
+    ix2 = params[P_IX2]
+    k = abs((a - ix2) * c * s)
+    kp = abs(a - ix2)
+    d11 = a * c * c + ix2 * s * s + params[P_C0]
+    d22 = params[P_D22]
+    sigma = params[P_SIGMA]
+    n1 = abs(f1) + sigma * k * abs(v1 * v2) + params[P_B1] * abs(v1)
+    if params[P_LEVEL] != 0.0:
+        n1 += abs(e1)
+    av = max((sigma * k * (abs(v1) + abs(v2)) + params[P_B1]) / d11,
+             (2.0 * k * abs(v1) + params[P_B2]) / d22)
+    aq = max((sigma * kp * abs(v1 * v2) + 2.0 * k * n1 / d11) / d11,
+             (kp * v1 * v1 + params[P_MGL] * abs(s)) / d22)
+    return av + math.sqrt(aq)
+
+
+@numba.njit(cache=True, error_model='numpy')
+def _substeps(params, q2, v1, v2, f1, f2, e1, e2, h):
+    lam_h = h * stiffness_bound(params, q2, v1, v2, f1, f2, e1, e2)
+    if not lam_h > SUBSTEP_LAMBDA_H:
+        return 1
+    if lam_h > MAX_SUBSTEPS * SUBSTEP_LAMBDA_H:
+        return MAX_SUBSTEPS + 1
+    return int(math.ceil(lam_h / SUBSTEP_LAMBDA_H))
+
+
+@numba.njit(cache=True, error_model='numpy')
 def plant_step_kernel(params, x, inputs, dt_s, x_out):
     """
     Advance the plant by one RK4 step of Eq. (38) with the inputs held (ZOH).
@@ -415,26 +510,21 @@ def plant_step_kernel(params, x, inputs, dt_s, x_out):
         return status
 
     h = dt_s
-    # Classical RK4 on x' = [qd, qdd(q2, qd)] (Eqs. (39)-(40)); q1 does not enter.
-    a1, b1 = _accel(params, q2, v1, v2, f1, f2, e1, e2)
-    k1q1 = v1
-    k1q2 = v2
-    a2, b2 = _accel(params, q2 + 0.5 * h * k1q2, v1 + 0.5 * h * a1, v2 + 0.5 * h * b1,
-                    f1, f2, e1, e2)
-    k2q1 = v1 + 0.5 * h * a1
-    k2q2 = v2 + 0.5 * h * b1
-    a3, b3 = _accel(params, q2 + 0.5 * h * k2q2, v1 + 0.5 * h * a2, v2 + 0.5 * h * b2,
-                    f1, f2, e1, e2)
-    k3q1 = v1 + 0.5 * h * a2
-    k3q2 = v2 + 0.5 * h * b2
-    a4, b4 = _accel(params, q2 + h * k3q2, v1 + h * a3, v2 + h * b3, f1, f2, e1, e2)
-    k4q1 = v1 + h * a3
-    k4q2 = v2 + h * b3
-    w = h / 6.0
-    nq1 = q1 + w * (k1q1 + 2.0 * k2q1 + 2.0 * k3q1 + k4q1)
-    nq2 = q2 + w * (k1q2 + 2.0 * k2q2 + 2.0 * k3q2 + k4q2)
-    nv1 = v1 + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    nv2 = v2 + w * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+    n = _substeps(params, q2, v1, v2, f1, f2, e1, e2, h)
+    if n == 1:
+        nq1, nq2, nv1, nv2 = _rk4(params, q1, q2, v1, v2, f1, f2, e1, e2, h)
+    elif n > MAX_SUBSTEPS:
+        x_out[0] = q1
+        x_out[1] = q2
+        x_out[2] = v1
+        x_out[3] = v2
+        return STATUS_STIFF
+    else:
+        # Stiff motion (a fast spin near d11's minimum): n equal sub-steps, inputs held.
+        hs = h / n
+        nq1, nq2, nv1, nv2 = q1, q2, v1, v2
+        for _ in range(n):
+            nq1, nq2, nv1, nv2 = _rk4(params, nq1, nq2, nv1, nv2, f1, f2, e1, e2, hs)
 
     if params[P_FC1] > 0.0:
         nv1, dq, stuck = _coulomb(params[P_FC1], _d11(params, nq2), h, v1, nv1)
@@ -442,6 +532,20 @@ def plant_step_kernel(params, x, inputs, dt_s, x_out):
     if params[P_FC2] > 0.0:
         nv2, dq, stuck = _coulomb(params[P_FC2], params[P_D22], h, v2, nv2)
         nq2 = q2 + dq if stuck else nq2 + dq
+
+    # Inelastic end stops: a joint past one rests on it, its speed into it lost.
+    if nq1 < params[P_STOP_LO1]:
+        nq1 = params[P_STOP_LO1]
+        nv1 = max(nv1, 0.0)
+    elif nq1 > params[P_STOP_HI1]:
+        nq1 = params[P_STOP_HI1]
+        nv1 = min(nv1, 0.0)
+    if nq2 < params[P_STOP_LO2]:
+        nq2 = params[P_STOP_LO2]
+        nv2 = max(nv2, 0.0)
+    elif nq2 > params[P_STOP_HI2]:
+        nq2 = params[P_STOP_HI2]
+        nv2 = min(nv2, 0.0)
 
     if not (math.isfinite(nq1) and math.isfinite(nq2) and math.isfinite(nv1)
             and math.isfinite(nv2)):
