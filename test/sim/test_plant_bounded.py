@@ -22,9 +22,9 @@ azimuth rate go -30, 319, -1959, 18660 rad/s in four ticks near the zenith (d11'
 
 import math
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+import numpy as np
 from solartrack_sim import cases
 from solartrack_sim import plant as sp
 
