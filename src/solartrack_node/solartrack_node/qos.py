@@ -13,6 +13,12 @@ QoS profiles of the solartrack graph (docs/graph.md, "QoS").
   commands): reliable, keep the last 1. A realtime tick acts on the newest sample; a backlog
   of old ones would only be stale (measured: with keep-all, a stall of the 2-core machine
   left the controller working through a queue of measurements older than 10 ms).
+- :data:`OBSERVER`: a consumer off the loop's critical path that needs the newest sample only
+  (the supervisor's joint states and controller state; a viewer): best effort, keep the last
+  1. A reliable reader that stops acknowledging (a paused process: SIGSTOP, a debugger, a
+  swapped-out VM) fills the keep-all writer's history and blocks the loop's publications
+  (issue 18: a supervisor paused for 5.5 s blocked the lockstep plant); the writer never
+  waits for a best-effort reader.
 - :data:`LATCHED`: the reference trajectory: reliable, transient local, depth 1, so a
   controller started later still receives the current trajectory (as ``/robot_description``).
 - :data:`STATUS`: slower status topics (sun reference, metrics): reliable, depth 10.
@@ -27,6 +33,9 @@ LOOP = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+OBSERVER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

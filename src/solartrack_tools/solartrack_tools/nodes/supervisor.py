@@ -118,13 +118,15 @@ class SupervisorNode(Node):
         self.pub_mode = self.create_publisher(SupervisorMode, sm.MODE_TOPIC, MODE_QOS)
         self.create_subscription(JointTrajectory, v['sun_trajectory_topic'], self.on_sun,
                                  qos.LATCHED)
+        # Off the loop's critical path: best effort, so that a paused supervisor never holds
+        # the plant's publications (solartrack_node.qos.OBSERVER).
         self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_states,
-                                 qos.LATEST, raw=True)
+                                 qos.OBSERVER, raw=True)
         # The latest state of each batch: a keep-all queue that fell behind would block the
         # controller (measured: it stalled a lockstep graph for 2.9 s). A fault flag of a
         # single tick may pass unseen; one that lasts 10 ms is seen.
         self.create_subscription(ControllerState, topics.CONTROLLER_STATE, self.on_state,
-                                 qos.LATEST, raw=True)
+                                 qos.OBSERVER, raw=True)
         self.create_subscription(WindSpeed, sm.WIND_TOPIC, self.on_wind, WIND_QOS)
         self.fault_sources = frozenset(v['fault_sources'])
         self.create_subscription(DiagnosticArray, '/diagnostics', self.on_diagnostics,
