@@ -187,10 +187,11 @@ class ControllerNode(Node):
         """
         Take a new reference trajectory (knots of the table), or refuse it.
 
-        A refused trajectory (malformed, badly stamped, absurd knots, or ending before the
-        node's time: docs/graph.md, "Bad input") drops the reference: the controller sends its
-        safe command with an ERROR diagnostic until a good one arrives. It never follows a plan
-        it cannot check, and it never keeps following one that a newer plan replaced.
+        A refused trajectory (malformed, badly stamped, absurd knots: docs/graph.md, "Bad
+        input") drops the reference: the controller sends its safe command with an ERROR
+        diagnostic until a good one arrives. It never follows a plan it cannot check, and it
+        never keeps following one that a newer plan replaced. One that ended before it arrived
+        is taken (every tick is then "reference expired", the safe command) with an ERROR.
         """
         try:
             knots = trajectory.knots_from_uniform_points(
@@ -199,16 +200,21 @@ class ControllerNode(Node):
                  for p in msg.points],
                 *_ordered(msg))
             table = trajectory.table_from_knots(knots)
-            now_ns = self.get_clock().now().nanoseconds
-            if now_ns > 0 and table.end_ns < now_ns:
-                raise ValueError(f'it ended {(now_ns - table.end_ns) / 1e9:.3f} s before now')
         except (ValueError, IndexError, TypeError) as error:
             self.loop.follower.table = None
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}; '
                                  'safe command until a good one arrives', diagnostics.ERROR)
             return
         self.loop.follower.table = table
+        now_ns = self.get_clock().now().nanoseconds
+        if now_ns > 0 and table.end_ns < now_ns:
+            # Well formed but over: every tick is "reference expired" (the safe command).
+            self.problems.report('past_trajectory', 'reference trajectory ended '
+                                 f'{(now_ns - table.end_ns) / 1e9:.3f} s before it arrived: '
+                                 'safe command', diagnostics.ERROR)
+            return
         self.problems.clear('bad_trajectory')
+        self.problems.clear('past_trajectory')
         settle_memory()
         self.get_logger().info(f'reference trajectory: {table.n_knots} knots over '
                                f'{table.duration_s:.0f} s')
