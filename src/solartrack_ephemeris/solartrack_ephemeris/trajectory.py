@@ -34,8 +34,9 @@ JOINT_NAMES = ('azimuth_joint', 'elevation_joint')
 # plant publish a negative /clock, and rclpy's time source killed every sim-time node.
 #: Stamps after 1970 and before 2100. [ns]
 MAX_STAMP_NS = 4_102_444_800 * 1_000_000_000
-#: Knot spacing between 1 ms and a day. [ns]
-MIN_STEP_NS, MAX_STEP_NS = 1_000_000, 86_400 * 1_000_000_000
+#: Knot spacing between 1 ms and 400 days (the supervisor holds a pose with two knots a week
+#: apart: supervisor_messages.hold_trajectory). [ns]
+MIN_STEP_NS, MAX_STEP_NS = 1_000_000, 400 * 86_400 * 1_000_000_000
 #: At most a million knots and 400 days.
 MAX_KNOTS, MAX_DURATION_S = 1_000_000, 400 * 86_400.0
 #: Joint bounds of a plausible reference: two turns of azimuth (a cable wrap), 10 rad/s and
