@@ -27,7 +27,7 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={'console_scripts': [
-        'recorder = solartrack_bag.nodes.recorder:main',
-        'player = solartrack_bag.nodes.player:main',
+        'recorder = solartrack_node.entry:recorder',
+        'player = solartrack_node.entry:player',
     ]},
 )

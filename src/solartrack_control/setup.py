@@ -28,6 +28,6 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={'console_scripts': [
-        'controller = solartrack_control.nodes.controller:main',
+        'controller = solartrack_node.entry:controller',
     ]},
 )

@@ -29,6 +29,6 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={'console_scripts': [
-        'sun_reference = solartrack_ephemeris.nodes.sun_reference:main',
+        'sun_reference = solartrack_node.entry:sun_reference',
     ]},
 )

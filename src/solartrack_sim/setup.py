@@ -29,7 +29,7 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={'console_scripts': [
-        'plant = solartrack_sim.nodes.plant:main',
-        'stm32_bridge = solartrack_sim.nodes.stm32_bridge:main',
+        'plant = solartrack_node.entry:plant',
+        'stm32_bridge = solartrack_node.entry:stm32_bridge',
     ]},
 )

@@ -28,7 +28,7 @@ setup(
     python_requires='>=3.10',
     entry_points={'console_scripts': [
         'solartrack = solartrack_tools.cli:main',
-        'metrics = solartrack_tools.nodes.metrics:main',
-        'supervisor = solartrack_tools.nodes.supervisor:main',
+        'metrics = solartrack_node.entry:metrics',
+        'supervisor = solartrack_node.entry:supervisor',
     ]},
 )

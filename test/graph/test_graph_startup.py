@@ -75,8 +75,8 @@ LOOP_TOPICS = ('/joint_states', '/effort_controller/commands', '/solartrack/cont
 
 
 @pytest.mark.parametrize('late', ['controller', 'metrics'])
-def test_a_recorder_started_first_and_a_late_peer_stall_nothing(run_up, ros_env, spawn,
-                                                                 tmp_path, late):
+def test_a_recorder_started_first_and_a_late_peer_stall_nothing(
+        run_up, ros_env, spawn, tmp_path, late):
     # Issue 18's start-up race, made to happen: a recorder started before the graph (it counts
     # as a subscriber of every topic), and the controller (or the metrics node) subscribing
     # 2 s late through the readiness test hook. The old subscriber-count gate let the plant

@@ -209,3 +209,41 @@ def test_ros2_launch_swaps_the_plant_for_the_bridge_to_a_virtual_board(cli, tmp_
     out = result.stdout + result.stderr
     assert 'board: virtual firmware' in out and 'publishing the board' in out, out[-3000:]
     assert 'process has died' not in out, out[-3000:]
+
+
+@pytest.mark.parametrize('when', ['importing', 'stepping'])
+def test_ctrl_c_on_ros2_launch_stops_every_node_cleanly(cli, tmp_path, when):
+    # Ctrl-C in a terminal sends SIGINT to the whole process group (launch and its nodes at
+    # once); launch then signals each node again. Every node must finish cleanly, none "has
+    # died": while stepping, and while the plant and the controller are still importing
+    # (held there by solartrack_node.entry's test hook). Before the nodes' executables started
+    # in solartrack_node.entry, a Ctrl-C during the imports gave a KeyboardInterrupt and
+    # "process has died [exit code -2]".
+    from solartrack_node.entry import IMPORT_DELAY_ENV
+    if when == 'importing':
+        cli.env[IMPORT_DELAY_ENV] = 'plant=6,controller=6'
+    launch = cli('launch', 'solartrack_bringup', 'sim.launch.py', 'mode:=lockstep',
+                 'duration_s:=600.0', 'record:=true', f'bag:={tmp_path / "bag"}',
+                 background=True)
+    cli.env.pop(IMPORT_DELAY_ENV, None)
+    lines = []
+    deadline = time.monotonic() + 120
+    ready = 'stepping from tick' if when == 'stepping' else 'metrics every'
+    while time.monotonic() < deadline:
+        line = launch.stdout.readline()
+        if not line:
+            break
+        lines.append(line)
+        if ready in line:
+            break
+    assert any(ready in x for x in lines), ''.join(lines[-40:])
+    if when == 'stepping':
+        time.sleep(2.0)
+    os.killpg(launch.pid, signal.SIGINT)
+    out, _ = launch.communicate(timeout=60)
+    out = ''.join(lines) + out
+    assert 'process has died' not in out, out[-4000:]
+    assert 'Traceback' not in out, out[-4000:]
+    finished = re.findall(r'\[INFO\] \[(\w+)-\d+\]: process has finished cleanly', out)
+    assert {'plant', 'controller', 'metrics', 'sun_reference', 'recorder'} <= set(finished), \
+        out[-4000:]

@@ -155,9 +155,21 @@ def test_python_package_scaffolding(repo_root, name):
 
 @pytest.mark.parametrize('name', PYTHON_PACKAGES)
 def test_entry_points_name_every_node_module(repo_root, name):
-    """setup.py lists its executables explicitly; each nodes/<exe>.py with main() is one."""
+    """
+    setup.py lists its executables explicitly; each nodes/<exe>.py with main() is one.
+
+    A node's executable is ``solartrack_node.entry:<exe>`` (a stop during its imports is a
+    clean exit), which runs the module that solartrack_node.entry.NODES names.
+    """
+    from solartrack_node import entry
     with open(os.path.join(repo_root, 'src', name, 'setup.py'), encoding='utf-8') as f:
-        listed = dict(re.findall(r"'(\w+) = ([\w.]+):main'", f.read()))
+        text = f.read()
+    through_entry = dict(re.findall(r"'(\w+) = solartrack_node\.entry:(\w+)'", text))
+    assert all(exe == function for exe, function in through_entry.items()), through_entry
+    assert not re.findall(r"'(\w+) = [\w.]+\.nodes\.\w+:main'", text), \
+        'a node executable that does not start in solartrack_node.entry'
+    listed = {exe: entry.NODES[exe].partition(':')[0] for exe in through_entry}
+    listed.update(re.findall(r"'(\w+) = ([\w.]+\.cli):main'", text))    # the command line
     assert set(listed) == EXECUTABLES.get(name, set())
     nodes = os.path.join(repo_root, 'src', name, name, 'nodes')
     modules = set()

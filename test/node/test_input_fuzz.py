@@ -94,8 +94,8 @@ def test_joint_state_bytes_decode_or_raise_cdr_error(data):
 @given(st.integers(-2 ** 31, 2 ** 31 - 1), st.integers(0, 2 ** 32 - 1),
        st.lists(st.sampled_from(['azimuth_joint', 'elevation_joint', 'x', '']), max_size=3),
        st.lists(ANY_FLOAT, max_size=3))
-def test_joint_states_with_any_names_and_values_give_a_reading_or_a_reason(sec, nsec, names,
-                                                                          positions):
+def test_joint_states_with_any_names_and_values_give_a_reading_or_a_reason(
+        sec, nsec, names, positions):
     reader = MeasurementReader()
     try:
         data = _joint_state(sec, nsec, names, positions)

@@ -27,6 +27,7 @@ import traceback
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 import rclpy.task
+from solartrack_node import entry
 
 
 def settle_memory():
@@ -102,9 +103,14 @@ def run(node_factory, args=None, executable=None):
     # while this node finishes by itself) must not turn a clean end into a kill.
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, handler)
+    if entry.STOPPED.is_set():
+        # Stopped while it was still importing (solartrack_node.entry): a clean exit.
+        stop.set()
     node = None
     status = 0
     try:
+        if stop.is_set():
+            return 0
         try:
             node = node_factory()
         except ValueError as error:

@@ -409,8 +409,9 @@ def run(args):
         for name, members in the_plan.processes():
             out = open(run_dir / 'logs' / f'{name}.log', 'w', encoding='utf-8')
             if len(members) == 1:
-                command = [sys.executable, '-m', members[0].module, '--ros-args', '-r',
-                           f'__node:={name}']
+                # Through solartrack_node.entry: a stop during the imports is a clean exit.
+                command = [sys.executable, '-m', 'solartrack_node.entry', members[0].module,
+                           '--ros-args', '-r', f'__node:={name}']
             else:
                 command = [sys.executable, '-m', 'solartrack_node.container',
                            *(m.node_class for m in members), '--ros-args']
