@@ -18,7 +18,8 @@ def _study():
     return spec.parse({'base': dict(BASE), 'list': [
         {'controller': 'aadrc'}, {'controller': 'pid'}, {'controller': 'pid', 'seed': 1,
                                                          'noise_deg': 0.02},
-        {'controller': 'ladrc', 'plant.gravity_m_s2': 1.0e9},   # the plant integration fails
+        # Beyond the plant's sub-step limit (h lambda > 2e5 at 1 ms): the step is refused.
+        {'controller': 'ladrc', 'plant.gravity_m_s2': 1.0e16},
     ]})
 
 
