@@ -262,6 +262,7 @@ int sim_actuator(const double *p, const double *u_cmd_nm, const double *qd_rad_s
             out[SIM_OUT_P_COPPER + k] = 0.0;
             out[SIM_OUT_SAT + k] = 0.0;
             out[SIM_OUT_FAULT + k] = 1.0;
+            out[SIM_OUT_DAMP + k] = 0.0;
             continue;
         }
         if (fabs(u) > tau_lim) {
@@ -271,6 +272,7 @@ int sim_actuator(const double *p, const double *u_cmd_nm, const double *qd_rad_s
         double w_m = ratio * qd;
         double emf = kt * w_m;
         double v, i, tau_drive;
+        double damp = 0.0;
         if (voltage_mode) {
             /* Duty calibrated so that the command is the torque at standstill. */
             v = r * u / kt_joint;
@@ -288,11 +290,16 @@ int sim_actuator(const double *p, const double *u_cmd_nm, const double *qd_rad_s
             }
             v = r * i + emf;
             if (fabs(v) > vs) {
+                /* Out of voltage: the torque-speed line; the plant integrates its stiff
+                 * back-EMF part (OUT_DAMP). */
                 v = copysign(vs, v);
                 i = (v - emf) / r;
                 sat += 2.0;
+                tau_drive = kt_joint * v / r;
+                damp = kt_joint * kt * ratio / r;
+            } else {
+                tau_drive = kt_joint * i;
             }
-            tau_drive = kt_joint * i;
         }
         double tau = kt_joint * i;
         double p_elec = v * i + p[SIM_A_RB] * i * i;
@@ -308,6 +315,7 @@ int sim_actuator(const double *p, const double *u_cmd_nm, const double *qd_rad_s
         out[SIM_OUT_P_COPPER + k] = r * i * i;
         out[SIM_OUT_SAT + k] = sat;
         out[SIM_OUT_FAULT + k] = 0.0;
+        out[SIM_OUT_DAMP + k] = damp;
     }
     return faults;
 }
@@ -383,6 +391,7 @@ static void model_zero_drive(sim_model_t *m)
         m->u[k] = 0.0;
         m->v[k] = 0.0;
         m->tau[k] = 0.0;
+        m->damp[k] = 0.0;
         m->tau_applied[k] = 0.0;
     }
 }
@@ -505,6 +514,7 @@ void sim_model_apply(sim_model_t *m, const int16_t setpoint[2], bool current)
     for (int k = 0; k < 2; k++) {
         m->v[k] = act[SIM_OUT_V + k];
         m->tau[k] = act[SIM_OUT_TAU_DRIVE + k];
+        m->damp[k] = act[SIM_OUT_DAMP + k];
         m->tau_applied[k] = act[SIM_OUT_TAU + k];
     }
 }
@@ -513,6 +523,16 @@ int sim_model_advance(sim_model_t *m, double dt_s)
 {
     const double *plant_p = m->current ? m->plant_cur_p : m->plant_p;
     double in[4] = {m->tau[0], m->tau[1], 0.0, 0.0};
+    double damped_p[SIM_PLANT_N_PARAMS];
+    if (m->damp[0] != 0.0 || m->damp[1] != 0.0) {
+        /* solartrack_sim.tick.plant_step_damped_kernel. */
+        for (int k = 0; k < SIM_PLANT_N_PARAMS; k++) {
+            damped_p[k] = plant_p[k];
+        }
+        damped_p[SIM_P_B1] += m->damp[0];
+        damped_p[SIM_P_B2] += m->damp[1];
+        plant_p = damped_p;
+    }
     int n = sim_substeps(plant_p, dt_s);
     double h = dt_s / (double)n;
     int status = SIM_STATUS_OK;

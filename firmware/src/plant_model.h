@@ -77,7 +77,8 @@ extern "C" {
 #define SIM_OUT_P_COPPER 12
 #define SIM_OUT_SAT 14
 #define SIM_OUT_FAULT 16
-#define SIM_ACT_N_OUT 18
+#define SIM_OUT_DAMP 18
+#define SIM_ACT_N_OUT 20
 
 /* solartrack_sim.encoder: parameter and output layouts. */
 #define SIM_E_QUANTUM 0
@@ -125,6 +126,7 @@ typedef struct {
     double u[2];         /* its torque command [N m] */
     double v[2];         /* the motor voltage over it (PWM average) [V] */
     double tau[2];       /* plant input over it (OUT_TAU_DRIVE) [N m] */
+    double damp[2];      /* back-EMF damping the plant adds over it (OUT_DAMP) [N m s/rad] */
     double tau_applied[2]; /* joint torque at its start's speed (OUT_TAU) [N m] */
     int status;          /* last plant status; the state freezes on an error */
     uint32_t errors;     /* periods whose step failed */

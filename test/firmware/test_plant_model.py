@@ -20,6 +20,7 @@ from solartrack_sim import actuator as sa
 from solartrack_sim import cases
 from solartrack_sim import encoder as se
 from solartrack_sim import plant as sp
+from solartrack_sim import tick as tk
 
 RTOL = 1e-12
 DOUBLE_P = ctypes.POINTER(ctypes.c_double)
@@ -217,9 +218,10 @@ def python_board_run(setup, q0, setpoints, modes, dt_s):
         substeps = max(1, math.ceil(dt_s / (0.5 * max_dt)))
         row += [act_out[sa.OUT_TAU_DRIVE], act_out[sa.OUT_TAU_DRIVE + 1],
                 act_out[sa.OUT_TAU], act_out[sa.OUT_TAU + 1], substeps, *duty]
-        plant_in = f64([act_out[sa.OUT_TAU_DRIVE], act_out[sa.OUT_TAU_DRIVE + 1], 0.0, 0.0])
+        plant_in = f64([act_out[sa.OUT_TAU_DRIVE], act_out[sa.OUT_TAU_DRIVE + 1], 0.0, 0.0,
+                        act_out[sa.OUT_DAMP], act_out[sa.OUT_DAMP + 1]])
         for _ in range(substeps):
-            assert sp.plant_step_kernel(plant_p, x, plant_in, dt_s / substeps, x) == 0
+            assert tk.plant_step_damped_kernel(plant_p, x, plant_in, dt_s / substeps, x) == 0
         u_prev, mode_prev = u, bool(mode)
         v_prev = [act_out[sa.OUT_V], act_out[sa.OUT_V + 1]]
         rows.append(row)

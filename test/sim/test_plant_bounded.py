@@ -140,3 +140,95 @@ def test_the_ladrc_start_that_diverged_runs_to_the_end():
                      at_s=(1.0, 20.0))
     assert np.all(np.isfinite(r.max_error_after_rad))
     assert max(abs(v) for v in r.error_at_rad[20.0]) < math.radians(0.5)
+
+
+@st.composite
+def driven_runs(draw):
+    case = draw(st.sampled_from(['undisturbed', 'test_bed']))
+    (lo1, hi1), (lo2, hi2) = cases.END_STOPS_RAD
+    # Half the draws near the zenith, where d11 is smallest.
+    near_zenith = draw(st.booleans())
+    q2 = draw(st.floats(0.5 * math.pi - 0.05, 0.5 * math.pi + 0.05)) if near_zenith \
+        else draw(st.floats(lo2, hi2))
+    x0 = [draw(st.floats(lo1, hi1)), q2, draw(st.floats(-5.0, 5.0)),
+          draw(st.floats(-5.0, 5.0))]
+    # Commands up to twice the torque limit: the actuator clips them, and the current loop
+    # runs out of voltage above about 2 rad/s.
+    segments = draw(st.lists(st.tuples(st.integers(1, 300), st.floats(-2.0, 2.0),
+                                       st.floats(-2.0, 2.0)), min_size=1, max_size=8))
+    return case, x0, segments
+
+
+@given(driven_runs())
+def test_any_command_through_the_drive_gives_finite_bounded_states(run):
+    # The engine's and the plant node's path (solartrack_sim.tick): command -> actuator ->
+    # plant. Out of voltage, the current loop's torque follows the motor's torque-speed line;
+    # held over the sample at the sampled speed, its back-EMF damping (3.2 N m s/rad on d11
+    # of 5e-5 kg m^2 near the zenith) made 2.4 -> -23 -> 1341 rad/s -> 1e68 in three samples
+    # (7 of the 12 points of config/sweeps/aadrc-slow-observer.yaml). The plant integrates it
+    # now.
+    case, x0, segments = run
+    commands = []
+    for length, s1, s2 in segments:
+        commands += [(s1, s2)] * length
+    _drive(case, x0, commands)
+
+
+def _drive(case, x0, commands):
+    """
+    Run commands (fractions of the torque limit) through the tick's drive and plant kernels.
+
+    Checks every sample: accepted, finite, inside the stops, and no energy from nowhere. The
+    back-EMF damping only takes energy out, so E_k <= E_0 + sum tau_drive . dq, and the
+    speeds follow from it as in the test above. Returns the number of samples in which the
+    current loop was out of voltage.
+    """
+    from solartrack_sim import actuator, tick
+    setup = cases.plant_setup(case)
+    a = setup.arrays
+    act_p, plant_p = a['act_p'], np.ascontiguousarray(a['plant_p'])
+    tau_lim = setup.actuator_config.torque_limit_nm
+    x = np.array(x0, dtype=np.float64)
+    e0 = sp.energy_kernel(plant_p, x)
+    work = 0.0
+    moved = abs(e0)
+    mgl = plant_p[sp.P_MGL]
+    d11_min = setup.plant_config.d11_min_kg_m2
+    d22 = plant_p[sp.P_D22]
+    (lo1, hi1), (lo2, hi2) = cases.END_STOPS_RAD
+    act_out = np.empty(actuator.N_OUT)
+    wind_out, eta, plant_in = np.zeros(4), np.zeros(2), np.zeros(tick.N_PLANT_IN)
+    empty = np.zeros(0)
+    out_of_voltage = 0
+    for k, (s1, s2) in enumerate(commands):
+        u = np.array([s1 * tau_lim, s2 * tau_lim])
+        before = x.copy()
+        assert tick.actuate_kernel(act_p, empty, empty, False, False, u, x, empty, empty,
+                                   act_out, wind_out, eta, plant_in) == 0
+        out_of_voltage += bool(plant_in[4] or plant_in[5])
+        status = tick.advance_kernel(plant_p, empty, empty, False, False, x, plant_in,
+                                     empty, empty, empty, DT_S)
+        assert status == sp.STATUS_OK, (case, k, before, status)
+        dw = plant_in[0] * (x[0] - before[0]) + plant_in[1] * (x[1] - before[1])
+        work += dw
+        moved += abs(dw)
+        assert np.all(np.isfinite(x)), (case, k, x)
+        assert lo1 <= x[0] <= hi1 and lo2 <= x[1] <= hi2, (case, k, x)
+        energy = sp.energy_kernel(plant_p, x)
+        slack = 1e-4 * (moved + mgl) + 1e-9
+        assert energy <= e0 + work + slack, (case, k, energy, e0 + work)
+        t_max = e0 + work + mgl + slack
+        assert abs(x[2]) <= math.sqrt(2.0 * t_max / d11_min) * (1 + 1e-6) + 1e-9, (k, x)
+        assert abs(x[3]) <= math.sqrt(2.0 * t_max / d22) * (1 + 1e-6) + 1e-9, (k, x)
+    return out_of_voltage
+
+
+def test_the_zenith_spin_out_of_voltage_that_diverged_stays_bounded():
+    # The sweep's failure, rebuilt from its log (point 8c97425c71200ca3 of
+    # aadrc-slow-observer.yaml at t = 15.455 s): the azimuth spinning at -2.05 rad/s at
+    # 89.4 deg elevation, the command reversing at the torque limit's 2/3. Before, the azimuth
+    # rate went 2.4, -23, 1341 rad/s and the state overflowed.
+    x0 = [3.45317, 1.57862, -2.05461, -1.98415]
+    commands = [(0.2227 / 1.96133, 0.0)] + [(0.655 * (-1) ** k, 0.0) for k in range(400)]
+    assert _drive('disturbed', x0, commands) > 0, \
+        'the current loop never ran out of voltage: the test lost its point'

@@ -19,6 +19,14 @@ Two drive modes:
   step: the kernel's ``OUT_TAU_DRIVE`` is the torque at zero speed, to be fed to a plant
   configured by :func:`with_back_emf`. ``OUT_TAU`` reports the torque at the sampled speed.
 
+When the current loop runs out of voltage (R i + Ke w_m beyond the supply), the torque follows
+the same torque-speed line, N eta Kt (V_s - Ke w_m) / R. Held over the sample at the sampled
+speed, its damping N^2 eta Kt Ke / R = 3.2 N m s/rad is unstable on a small inertia: measured,
+a joint spun up near the zenith (d11 63 times smaller) went 2.4 -> -23 -> 1341 rad/s -> 1e68
+in three samples. So ``OUT_TAU_DRIVE`` is then the torque at zero speed and ``OUT_DAMP`` the
+damping, which solartrack_sim.tick adds to the plant's viscous friction for that sample; the
+plant's sub-steps (docs/sim.md 2.5) integrate it stably. Elsewhere ``OUT_DAMP`` is 0.
+
 Supply power per axis, as a meter on the 12 V supply of one driver sees it::
 
     P = V i + R_bridge i^2 (regeneration credited by regen_fraction) + V_s I_q + P_overhead
@@ -76,7 +84,8 @@ OUT_P_MECH = 10       # mechanical power at the joint, tau qdot [W]
 OUT_P_COPPER = 12     # copper loss R i^2 [W]
 OUT_SAT = 14          # saturation flags: 1 torque limit, 2 voltage limit, 4 current limit
 OUT_FAULT = 16        # 1 if a command or rate was non-finite (that axis gets zero torque)
-N_OUT = 18
+OUT_DAMP = 18         # back-EMF damping the plant adds over the sample (see below) [N m s/rad]
+N_OUT = 20
 
 SAT_TORQUE = 1.0
 SAT_VOLTAGE = 2.0
@@ -308,12 +317,14 @@ def actuator_kernel(params, u_cmd_nm, qd_rad_s, out):
             out[OUT_P_COPPER + k] = 0.0
             out[OUT_SAT + k] = 0.0
             out[OUT_FAULT + k] = 1.0
+            out[OUT_DAMP + k] = 0.0
             continue
         if abs(u) > tau_lim:
             u = math.copysign(tau_lim, u)
             sat += SAT_TORQUE
         w_m = ratio * qd
         emf = kt * w_m
+        damp = 0.0
         if voltage_mode:
             # Duty calibrated so that the command is the torque at standstill.
             v = r * u / kt_joint
@@ -329,10 +340,15 @@ def actuator_kernel(params, u_cmd_nm, qd_rad_s, out):
                 sat += SAT_CURRENT
             v = r * i + emf
             if abs(v) > vs:
+                # The loop is out of voltage: the motor's torque-speed line, as in voltage
+                # mode. Its back-EMF part is stiff, so the plant integrates it (OUT_DAMP).
                 v = math.copysign(vs, v)
                 i = (v - emf) / r
                 sat += SAT_VOLTAGE
-            tau_drive = kt_joint * i
+                tau_drive = kt_joint * v / r
+                damp = kt_joint * kt * ratio / r
+            else:
+                tau_drive = kt_joint * i
         tau = kt_joint * i
         p_elec = v * i + params[A_RB] * i * i
         if p_elec < 0.0:
@@ -346,6 +362,7 @@ def actuator_kernel(params, u_cmd_nm, qd_rad_s, out):
         out[OUT_P_COPPER + k] = r * i * i
         out[OUT_SAT + k] = sat
         out[OUT_FAULT + k] = 0.0
+        out[OUT_DAMP + k] = damp
     return faults
 
 
@@ -361,6 +378,7 @@ class ActuatorOutput(NamedTuple):
     copper_loss_w: np.ndarray       # R i^2 [W]
     saturation: np.ndarray          # flags, see SAT_* [-]
     fault: np.ndarray               # 1 where the command or rate was non-finite [-]
+    damping_nm_s_rad: np.ndarray    # back-EMF damping for the plant over the sample [N m s/rad]
 
 
 def decode(out):

@@ -117,7 +117,7 @@ class PlantLoop:
         self.act_out = np.zeros(sa.N_OUT)
         self.wind_out = np.zeros(sw.N_OUT)
         self.eta = np.zeros(2)
-        self.plant_in = np.zeros(sp.N_INPUT)
+        self.plant_in = np.zeros(tick.N_PLANT_IN)
         self.terms = np.zeros(tick.N_TERMS)
         self.energy = np.zeros(6)       # integrals of u^2, |u qdot|, P per axis since tick 0
         self._u = np.zeros(2)

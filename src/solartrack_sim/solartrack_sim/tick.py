@@ -31,6 +31,10 @@ FAULT_ENCODER = 1
 FAULT_ACTUATOR = 4
 FAULT_PLANT = 8
 
+#: Length of the tick's plant input: plant.N_INPUT values, then the actuator's back-EMF
+#: damping per axis (``actuator.OUT_DAMP``, see :func:`plant_step_damped_kernel`).
+N_PLANT_IN = 6
+
 # energy_terms_kernel output, float64[N_TERMS]; the order of the metrics accumulator's energy
 # block (solartrack_tools.metrics: ACC_EFFORT, ACC_MECH, ACC_ELEC) and of Energy.msg.
 T_EFFORT_SQ = 0     # 2: u^2 [N^2 m^2]
@@ -93,7 +97,9 @@ def actuate_kernel(act_p, chen_p, wind_p, use_chen, use_wind, u, x, chen, wind, 
         float64[2] receiving the external disturbance at the plant's level (untouched
         without the Chen load).
     plant_in : numpy.ndarray
-        float64[plant.N_INPUT] receiving [tau1, tau2, eta1, eta2] for :func:`advance_kernel`.
+        float64[N_PLANT_IN] receiving [tau1, tau2, eta1, eta2, b1, b2] for
+        :func:`advance_kernel`: the plant's inputs and the actuator's back-EMF damping of the
+        sample (``actuator.OUT_DAMP``). [N m, N m s/rad]
 
     Returns
     -------
@@ -112,7 +118,27 @@ def actuate_kernel(act_p, chen_p, wind_p, use_chen, use_wind, u, x, chen, wind, 
     plant_in[1] = act_out[sa.OUT_TAU_DRIVE + 1] + wind_out[sw.OUT_TAU + 1]
     plant_in[2] = eta[0]
     plant_in[3] = eta[1]
+    plant_in[4] = act_out[sa.OUT_DAMP]
+    plant_in[5] = act_out[sa.OUT_DAMP + 1]
     return fault
+
+
+@numba.njit(cache=True, error_model='numpy')
+def plant_step_damped_kernel(plant_p, x, plant_in, dt_s, x_out):
+    """
+    One plant step with the actuator's back-EMF damping of the sample (``plant_in[4:6]``).
+
+    Without damping (the current loop within its voltage, or the voltage drive, whose
+    damping is in the plant's parameters) this is ``plant.plant_step_kernel`` itself; with
+    it, the step runs on a copy of the parameters whose viscous friction includes it, so the
+    plant's stiffness bound sub-steps it (solartrack_sim.actuator, docs/sim.md 2.5).
+    """
+    if plant_in[4] == 0.0 and plant_in[5] == 0.0:
+        return sp.plant_step_kernel(plant_p, x, plant_in, dt_s, x_out)
+    p = plant_p.copy()
+    p[sp.P_B1] += plant_in[4]
+    p[sp.P_B2] += plant_in[5]
+    return sp.plant_step_kernel(p, x, plant_in, dt_s, x_out)
 
 
 @numba.njit(cache=True, error_model='numpy')
@@ -195,7 +221,7 @@ def advance_kernel(plant_p, chen_p, wind_p, use_chen, use_wind, x, plant_in, che
         The plant's status (``plant.STATUS_*``); the disturbances advance only when it is OK.
 
     """
-    status = sp.plant_step_kernel(plant_p, x, plant_in, dt_s, x)
+    status = plant_step_damped_kernel(plant_p, x, plant_in, dt_s, x)
     if status != sp.STATUS_OK:
         return status
     if use_chen:
@@ -222,7 +248,7 @@ def advance_substeps_kernel(plant_p, chen_p, use_chen, x, plant_in, chen, dt_s, 
     """
     h = dt_s / substeps
     for _ in range(substeps):
-        status = sp.plant_step_kernel(plant_p, x, plant_in, h, x)
+        status = plant_step_damped_kernel(plant_p, x, plant_in, h, x)
         if status != sp.STATUS_OK:
             return status
         if use_chen:

@@ -37,7 +37,6 @@ from solartrack_sim import actuator as sa
 from solartrack_sim import cases as scases
 from solartrack_sim import chen as sc
 from solartrack_sim import encoder as se
-from solartrack_sim import plant as sp
 from solartrack_sim import tick as tk
 from solartrack_sim import wind as sw
 from solartrack_tools import metrics as mt
@@ -471,7 +470,7 @@ def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, dt_ns, decimation, settle_
     act_out = np.empty(sa.N_OUT)
     wind_out = np.zeros(sw.N_OUT)
     eta = np.zeros(2)
-    plant_in = np.empty(sp.N_INPUT)
+    plant_in = np.zeros(tk.N_PLANT_IN)
     terms = np.empty(tk.N_TERMS)
     noise = np.zeros(2)
     wn = np.zeros(2)
