@@ -26,29 +26,13 @@ import tempfile
 
 import pytest
 
+# The Fast DDS participant profile every solartrack process takes (solartrack_node.dds); the
+# fixtures write it once per session and give it explicitly.
+from solartrack_node.dds import PROFILE_XML as FASTDDS_PROFILE
+
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_DOMAIN_RANGE = range(11, 41)
 
-# Fast DDS participant profile: only the announcement period changes; the discovery range
-# (loopback only) is applied by rmw_fastrtps from ROS_AUTOMATIC_DISCOVERY_RANGE on top of it.
-FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
-<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <profiles>
-    <participant profile_name="solartrack_test_participant" is_default_profile="true">
-      <rtps>
-        <builtin>
-          <discovery_config>
-            <leaseAnnouncement>
-              <sec>0</sec>
-              <nanosec>500000000</nanosec>
-            </leaseAnnouncement>
-          </discovery_config>
-        </builtin>
-      </rtps>
-    </participant>
-  </profiles>
-</dds>
-"""
 
 # Variables that could widen discovery or point ROS at another installation.
 _UNSAFE_ROS_VARIABLES = (

@@ -10,58 +10,49 @@ rosbag2-compatible MCAP bags for solartrack, without rosbag2 or rclpy.
 The MCAP container is written and read by foxglove's ``mcap`` library; the package imports
 only the standard library, numpy, mcap, zstandard and PyYAML (lz4 when a bag uses lz4 chunks):
 no ROS.
+
+The names below are loaded on first use (PEP 562): a node that needs one module (the topic
+names, the wire codecs) does not pay for the MCAP reader and writer (10 MB resident).
 """
 
-from solartrack_bag.batch import encode_batch, stamp_fields
-from solartrack_bag.cdr import decode_message, encode_message
-from solartrack_bag.encoders import (
-    encode_controller_state,
-    encode_diagnostic_array,
-    encode_energy,
-    encode_float64_multi_array,
-    encode_joint_state,
-    encode_sun_reference,
-    encode_tracking_metrics,
-)
-from solartrack_bag.errors import (
-    BagClosedError,
-    BagDataWarning,
-    BagError,
-    BagExistsError,
-    BagFormatError,
-    BagNotFoundError,
-    BagTopicError,
-    BagTruncatedWarning,
-    BagValueError,
-    CdrError,
-    MsgDefinitionError,
-)
-from solartrack_bag.metadata import BagMetadata, parse_metadata, TopicInfo
-from solartrack_bag.msgdef import default_registry, default_search_paths, MsgRegistry
-from solartrack_bag.qos import QOS_DEFAULT, QOS_LATCHED, QOS_SENSOR_DATA, QosProfile
-from solartrack_bag.reader import (
-    bag_info,
-    BagInfo,
-    find_bags,
-    is_bag,
-    read_bag,
-    read_run_metadata,
-    TopicData,
-)
-from solartrack_bag.recover import recover_bag
-from solartrack_bag.typehash import rihs01
-from solartrack_bag.version import __version__
-from solartrack_bag.writer import BagWriter, DEFAULT_CHUNK_SIZE, RUN_METADATA_NAME
+import importlib
 
-__all__ = [
-    'BagClosedError', 'BagDataWarning', 'BagError', 'BagExistsError', 'BagFormatError',
-    'BagInfo', 'BagMetadata', 'BagNotFoundError', 'BagTopicError', 'BagTruncatedWarning',
-    'BagValueError', 'BagWriter', 'CdrError', 'DEFAULT_CHUNK_SIZE', 'MsgDefinitionError',
-    'MsgRegistry', 'QOS_DEFAULT', 'QOS_LATCHED', 'QOS_SENSOR_DATA', 'QosProfile',
-    'RUN_METADATA_NAME', 'TopicData', 'TopicInfo', '__version__', 'bag_info', 'decode_message',
-    'default_registry', 'default_search_paths', 'encode_batch', 'encode_controller_state',
-    'encode_diagnostic_array', 'encode_energy', 'encode_float64_multi_array',
-    'encode_joint_state', 'encode_message', 'encode_sun_reference', 'encode_tracking_metrics',
-    'find_bags', 'is_bag',
-    'parse_metadata', 'read_bag', 'read_run_metadata', 'recover_bag', 'rihs01', 'stamp_fields',
-]
+#: Each exported name and the submodule that defines it.
+_EXPORTS = {
+    'encode_batch': 'batch', 'stamp_fields': 'batch',
+    'decode_message': 'cdr', 'encode_message': 'cdr',
+    'encode_controller_state': 'encoders', 'encode_diagnostic_array': 'encoders',
+    'encode_energy': 'encoders', 'encode_float64_multi_array': 'encoders',
+    'encode_joint_state': 'encoders', 'encode_sun_reference': 'encoders',
+    'encode_tracking_metrics': 'encoders',
+    'BagClosedError': 'errors', 'BagDataWarning': 'errors', 'BagError': 'errors',
+    'BagExistsError': 'errors', 'BagFormatError': 'errors', 'BagNotFoundError': 'errors',
+    'BagTopicError': 'errors', 'BagTruncatedWarning': 'errors', 'BagValueError': 'errors',
+    'CdrError': 'errors', 'MsgDefinitionError': 'errors',
+    'BagMetadata': 'metadata', 'parse_metadata': 'metadata', 'TopicInfo': 'metadata',
+    'default_registry': 'msgdef', 'default_search_paths': 'msgdef', 'MsgRegistry': 'msgdef',
+    'QOS_DEFAULT': 'qos', 'QOS_LATCHED': 'qos', 'QOS_SENSOR_DATA': 'qos', 'QosProfile': 'qos',
+    'bag_info': 'reader', 'BagInfo': 'reader', 'find_bags': 'reader', 'is_bag': 'reader',
+    'read_bag': 'reader', 'read_run_metadata': 'reader', 'TopicData': 'reader',
+    'recover_bag': 'recover',
+    'rihs01': 'typehash',
+    '__version__': 'version',
+    'BagWriter': 'writer', 'DEFAULT_CHUNK_SIZE': 'writer', 'RUN_METADATA_NAME': 'writer',
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    """Load an exported name from its submodule on first use (PEP 562)."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    value = getattr(importlib.import_module(f'{__name__}.{module}'), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    """List the exported names with the loaded ones."""
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 import math
 from typing import ClassVar
 
-import numba
 import numpy as np
 import scipy.integrate
 import scipy.linalg
@@ -44,6 +43,7 @@ from solartrack_control.model import (
     NominalModel,
     U_MAX_DEFAULT_NM,
 )
+from solartrack_ephemeris import jit
 
 # ----------------------------------------------------------------------------------------------
 # Params layout (float64), packed once from the configuration.
@@ -653,7 +653,7 @@ def init_state(config, q_meas_rad):
 
 
 # ----------------------------------------------------------------------------------------------
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _gain_rhs(kp, kd, rqq, rqv, rvv, qqq, qqv, qvv, l1, la_star, lb_star,
               sqq, sqv, svv, la, lb):
     """Right-hand sides of Eq. (10) and Eq. (8) for one axis block."""
@@ -674,7 +674,7 @@ def _gain_rhs(kp, kd, rqq, rqv, rvv, qqq, qqv, qvv, l1, la_star, lb_star,
     return dsqq, dsqv, dsvv, l1 * (sqq * ea + sqv * eb), l1 * (sqv * ea + svv * eb)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _advance_gains(params, st, axis, h):
     """Advance S and L of one axis by one RK4 step of Eqs. (10) and (8)."""
     kp = params[P_KP + axis]
@@ -713,7 +713,7 @@ def _advance_gains(params, st, axis, h):
     st[ST_L + 2 * axis + 1] = g1 + h6 * (a4 + 2.0 * (b4 + c4) + d4)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _observer_rk4(a, b, y, w, la, lb, beta, h):
     """
     One RK4 step of one axis of Eq. (7) with y and w = xi_hat + G u held over the step.
@@ -741,7 +741,7 @@ def _observer_rk4(a, b, y, w, la, lb, beta, h):
             b + h6 * (k1b + 2.0 * (k2b + k3b) + k4b))
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _xi_hat(params, st, ncols, axis):
     """Evaluate xi_hat_i = Lambda-hat_i X-hat (Eq. (6)), clamped to +-xi_max."""
     base = ST_LAMBDA + ncols * axis
@@ -755,7 +755,7 @@ def _xi_hat(params, st, ncols, axis):
     return min(max(xi, -bound), bound)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _write_common(params, st, ncols, out):
     """Write the observer gain, Lambda-hat, condition number and x_hat fields of ``out``."""
     for i in range(4):
@@ -773,7 +773,7 @@ def _write_common(params, st, ncols, out):
     out[layout.OUT_GRAM_COND] = st[ST_COND]
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _fault(params, st, inputs, ncols, out):
     """Output the safe command and hold the state (only the fault counter advances)."""
     st[ST_FAULTS] += 1.0
@@ -792,7 +792,7 @@ def _fault(params, st, inputs, ncols, out):
     out[layout.OUT_FAULT] = 1.0
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def adaptive_kernel(params, state, inputs, dt_s, state_out, out):
     """
     Advance the AADRC or ASSC by one control sample (see the module docstring).

@@ -24,12 +24,12 @@ from dataclasses import dataclass, field
 import math
 from typing import ClassVar
 
-import numba
 import numpy as np
 from solartrack_control import _checks, gains, layout
 from solartrack_control.adaptive import _check_decoupled_gain
 from solartrack_control.errors import ConfigError, GainError, MeasurementError
 from solartrack_control.model import inertia, N_MODEL_PARAMS, NominalModel, U_MAX_DEFAULT_NM
+from solartrack_ephemeris import jit
 
 P_KP = 0
 P_KD = 2
@@ -320,14 +320,14 @@ def init_state(config, q_meas_rad):
     return state
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _eso_rhs(q, v, xi, y, bu, b1, b2, b3):
     """Right-hand side of the ESO of one axis with y and b0 u held."""
     e = y - q
     return v + b1 * e, xi + bu + b2 * e, b3 * e
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _write_common(params, st, out):
     """Write the estimate, ESO gain and (empty) Lambda-hat fields of ``out``."""
     for i in range(4):
@@ -347,7 +347,7 @@ def _write_common(params, st, out):
     out[layout.OUT_GRAM_COND] = 0.0
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def ladrc_kernel(params, state, inputs, dt_s, state_out, out):
     """
     Advance the LADRC by one control sample (see the module docstring).

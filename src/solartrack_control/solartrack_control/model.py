@@ -13,9 +13,9 @@ Reference: Palomino-Resendiz et al., Mathematics 9 (2021) 2871, doi:10.3390/math
 from dataclasses import dataclass
 import math
 
-import numba
 import numpy as np
 from solartrack_control import _checks
+from solartrack_ephemeris import jit
 
 
 @dataclass(frozen=True)
@@ -159,7 +159,7 @@ N_MODEL_PARAMS = 8
 MODEL_DAMPING = 6
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def inertia(params, offset, q2_rad):
     """
     Evaluate the diagonal inertia D(q) = G(x_a)^-1 of Eqs. (38), (40) inside a kernel.

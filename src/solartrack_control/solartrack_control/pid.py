@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 import math
 from typing import ClassVar
 
-import numba
 import numpy as np
 from solartrack_control import _checks, gains, layout
 from solartrack_control.errors import ConfigError, GainError, MeasurementError
 from solartrack_control.model import inertia, N_MODEL_PARAMS, NominalModel, U_MAX_DEFAULT_NM
+from solartrack_ephemeris import jit
 
 P_KP = 0
 P_KI = 2
@@ -328,7 +328,7 @@ def init_state(config, q_meas_rad):
     return state
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def pid_kernel(params, state, inputs, dt_s, state_out, out):
     """
     Advance the PID by one control sample (see the module docstring).

@@ -34,7 +34,7 @@ of the matrix actually factorised, Sigma^-1 (Gram) Sigma^-1 + I, computed every
 
 import math
 
-import numba
+from solartrack_ephemeris import jit
 
 # State layout of the least-squares block inside the adaptive controllers' state vector.
 ST_COUNT = 24
@@ -54,7 +54,7 @@ ST_RING = ST_EXTRA + N_EXTRA
 RING_STRIDE = 6
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _accumulate(st, base, sign):
     """Add (sign = +1) or remove (sign = -1) the ring sample at ``base`` from the sums."""
     d0 = st[base] - st[ST_ANCHOR]
@@ -90,7 +90,7 @@ def _accumulate(st, base, sign):
     st[ST_SUM_DZ + 7] += sign * d3 * z1
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def resum(st, count):
     """
     Recompute the window sums exactly from the ring, re-anchored at the window mean.
@@ -114,7 +114,7 @@ def resum(st, count):
         _accumulate(st, ST_RING + RING_STRIDE * k, 1.0)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def push(st, n_window, x0, x1, x2, x3, w0, w1):
     """
     Append one sample (X, w) to the window, dropping the oldest once the window is full.
@@ -153,7 +153,7 @@ def push(st, n_window, x0, x1, x2, x3, w0, w1):
     st[ST_HEAD] = head
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _jacobi_cond(st, base):
     """Return the 2-norm condition number of the symmetric 4 x 4 matrix at ``base`` (full)."""
     for _sweep in range(12):
@@ -200,7 +200,7 @@ def _jacobi_cond(st, base):
     return hi / lo
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def solve(st, sigma, p_sigma, offset_column, lam_base, want_cond):
     """
     Solve the regularised normal equations (Eq. (18) with a ridge) for Lambda-hat.
@@ -383,7 +383,7 @@ def solve(st, sigma, p_sigma, offset_column, lam_base, want_cond):
     return True, cond
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _back_substitute(b0, b1, b2, b3, u00, u01, u02, u03, u11, u12, u13, u22, u23, u33):
     """Solve U^T U theta = b for the upper-triangular Cholesky factor U (4 x 4)."""
     y0 = b0 / u00

@@ -10,40 +10,41 @@ SPA table is built): no ROS imports.
 - ``table``: the precomputed reference table, ``kernel``: its jitted evaluators,
   ``layout``: their array layouts and the SunReference.msg numbers.
 - ``paper``: the paper's scenario; ``compare``: Cooper against SPA; ``cli``: ``solartrack sun``.
+- ``jit``: the kernels' compiler (numba, or plain Python in a lean process).
+
+The names below are loaded on first use (PEP 562), so that ``import solartrack_ephemeris.jit``
+defines no kernel: a lean process must be able to choose plain Python before any is made.
 """
 
-from solartrack_ephemeris.errors import (
-    ArgumentError,
-    BuildError,
-    ConfigError,
-    EphemerisError,
-    InputError,
-)
-from solartrack_ephemeris.geometry import pointing_error_kernel, pointing_error_rad
-from solartrack_ephemeris.kernel import reference_eval_kernel, sun_eval_kernel
-from solartrack_ephemeris.layout import (
-    ALGORITHM_COOPER,
-    ALGORITHM_SPA,
-    MODE_KEYHOLE,
-    MODE_STOW,
-    MODE_TRACK,
-    MODE_TRANSITION,
-    N_OUT,
-)
-from solartrack_ephemeris.paper import paper_config, paper_reference_table, paper_start_ns
-from solartrack_ephemeris.table import (
-    build_reference_table,
-    evaluate,
-    evaluate_sun,
-    Reference,
-    ReferenceConfig,
-    ReferenceTable,
-)
+import importlib
 
-__all__ = [
-    'ALGORITHM_COOPER', 'ALGORITHM_SPA', 'ArgumentError', 'BuildError', 'ConfigError',
-    'EphemerisError', 'InputError', 'MODE_KEYHOLE', 'MODE_STOW', 'MODE_TRACK', 'MODE_TRANSITION',
-    'N_OUT', 'Reference', 'ReferenceConfig', 'ReferenceTable', 'build_reference_table',
-    'evaluate', 'evaluate_sun', 'paper_config', 'paper_reference_table', 'paper_start_ns',
-    'pointing_error_kernel', 'pointing_error_rad', 'reference_eval_kernel', 'sun_eval_kernel',
-]
+#: Each exported name and the submodule that defines it.
+_EXPORTS = {
+    'ArgumentError': 'errors', 'BuildError': 'errors', 'ConfigError': 'errors',
+    'EphemerisError': 'errors', 'InputError': 'errors',
+    'pointing_error_kernel': 'geometry', 'pointing_error_rad': 'geometry',
+    'reference_eval_kernel': 'kernel', 'sun_eval_kernel': 'kernel',
+    'ALGORITHM_COOPER': 'layout', 'ALGORITHM_SPA': 'layout', 'MODE_KEYHOLE': 'layout',
+    'MODE_STOW': 'layout', 'MODE_TRACK': 'layout', 'MODE_TRANSITION': 'layout',
+    'N_OUT': 'layout',
+    'paper_config': 'paper', 'paper_reference_table': 'paper', 'paper_start_ns': 'paper',
+    'build_reference_table': 'table', 'evaluate': 'table', 'evaluate_sun': 'table',
+    'Reference': 'table', 'ReferenceConfig': 'table', 'ReferenceTable': 'table',
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    """Load an exported name from its submodule on first use (PEP 562)."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    value = getattr(importlib.import_module(f'{__name__}.{module}'), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    """List the exported names with the loaded ones."""
+    return sorted(set(globals()) | set(_EXPORTS))

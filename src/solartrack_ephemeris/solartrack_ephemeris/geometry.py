@@ -15,8 +15,8 @@ functions return non-finite values that the reference builder treats as keyhole 
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
+from solartrack_ephemeris import jit
 
 
 class Horizontal(NamedTuple):
@@ -119,7 +119,7 @@ def enu_from_horizontal(azimuth_rad, elevation_rad):
     return np.stack([cos_el * np.sin(az), cos_el * np.cos(az), np.sin(el)], axis=-1)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def pointing_error_kernel(az1_rad, el1_rad, az2_rad, el2_rad):
     """
     Return the great-circle angle between two directions (scalar, jitted).
@@ -153,7 +153,7 @@ def pointing_error_kernel(az1_rad, el1_rad, az2_rad, el2_rad):
     return math.atan2(math.sqrt(a * a + b * b), s1 * s2 + c1 * c2 * cd)
 
 
-@numba.vectorize(['float64(float64, float64, float64, float64)'], cache=True)
+@jit.vectorize(['float64(float64, float64, float64, float64)'], cache=True)
 def _pointing_error_ufunc(az1_rad, el1_rad, az2_rad, el2_rad):
     return pointing_error_kernel(az1_rad, el1_rad, az2_rad, el2_rad)
 

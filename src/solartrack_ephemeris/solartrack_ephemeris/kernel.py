@@ -13,14 +13,14 @@ STATUS_NAN. Nothing is extrapolated.
 
 import math
 
-import numba
 import numpy as np
+from solartrack_ephemeris import jit
 from solartrack_ephemeris import layout as lo
 
 _TWO_PI = 2.0 * math.pi
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _locate(params, t_s):
     n = int(params[lo.P_N_SEGMENTS])
     x = t_s * params[lo.P_INV_STEP]
@@ -34,13 +34,13 @@ def _locate(params, t_s):
     return i, x - i, lo.STATUS_OK
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _value(coeffs, i, base, u):
     return (coeffs[i, base] + u * (coeffs[i, base + 1] + u * (coeffs[i, base + 2] + u * (
         coeffs[i, base + 3] + u * (coeffs[i, base + 4] + u * coeffs[i, base + 5])))))
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _sun_up(params, coeffs, i, u):
     up = _value(coeffs, i, lo.C_SUN_U, u)
     sin_h = params[lo.P_SIN_HORIZON]
@@ -52,7 +52,7 @@ def _sun_up(params, coeffs, i, u):
     return up * params[lo.P_COS_HORIZON] - math.sqrt(east * east + north * north) * sin_h > 0.0
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def reference_eval_kernel(params, coeffs, t_s, out):
     """
     Write the joint reference of a table at a time since its start.
@@ -104,7 +104,7 @@ def reference_eval_kernel(params, coeffs, t_s, out):
     return status
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def sun_eval_kernel(params, coeffs, t_s, out):
     """
     Write the apparent sun direction of a table at a time since its start.
@@ -150,7 +150,7 @@ def sun_eval_kernel(params, coeffs, t_s, out):
     return status
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def reference_eval_many(params, coeffs, t_s, out, status):
     """
     Evaluate :func:`reference_eval_kernel` at many times (the Python-level helper's loop).
@@ -173,7 +173,7 @@ def reference_eval_many(params, coeffs, t_s, out, status):
         status[k] = reference_eval_kernel(params, coeffs, t_s[k], out[k])
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def sun_eval_many(params, coeffs, t_s, out, status):
     """
     Evaluate :func:`sun_eval_kernel` at many times.

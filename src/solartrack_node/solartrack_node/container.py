@@ -20,6 +20,7 @@ import traceback
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions
+from solartrack_node import dds
 from solartrack_node.spin import make_executor, settle_memory
 
 
@@ -41,6 +42,7 @@ def run(specs, args=None):
 
     """
     stop = threading.Event()
+    dds.use_in_process()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, lambda signum, frame: stop.set())
@@ -81,6 +83,8 @@ def run(specs, args=None):
 
 def main(argv=None):
     """Run the container: node specs first, then ROS arguments."""
+    from solartrack_ephemeris import jit
+    jit.numba_without_blas()     # the container runs the kernel nodes (solartrack_node.entry)
     argv = sys.argv[1:] if argv is None else argv
     specs = [a for a in argv if ':' in a and not a.startswith('-')
              and '--ros-args' not in argv[:argv.index(a)]]

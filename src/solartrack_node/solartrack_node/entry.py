@@ -12,6 +12,12 @@ remembered in :data:`STOPPED`, and ``run`` then stops the node at once and exits
 ``python -m solartrack_node.entry MODULE`` runs ``MODULE:main`` the same way (``solartrack
 up`` starts its nodes so).
 
+Lean processes: the nodes in :data:`LEAN_NODES` run no 1 kHz kernel loop, so their kernels are
+plain Python (solartrack_ephemeris.jit.use_python, called before the node's imports) and the
+process never imports numba or scipy: 70-85 MB instead of 190-230 MB (benchmarks/
+bench_graph.py prints each node's memory). The other nodes start numba without its BLAS check
+(solartrack_ephemeris.jit.numba_without_blas), which would import scipy.linalg.
+
 Test hook: ``SOLARTRACK_TEST_IMPORT_DELAY="plant=5"`` makes the named nodes wait that long
 before their imports, so that a test can stop them there on purpose.
 """
@@ -34,12 +40,23 @@ def _remember(signum, frame):
     STOPPED.set()
 
 
+#: The nodes whose kernels run as plain Python (see the module docstring): the sun reference
+#: (a few evaluations per published message), the metrics node (one accumulator update per
+#: sample), the supervisor (a plan per request) and the bag nodes (no kernels).
+LEAN_NODES = frozenset({'sun_reference', 'metrics', 'supervisor', 'recorder', 'player'})
+
+
 def launch(target):
     """Run ``package.module:function`` (default function ``main``) with the early handler."""
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, _remember)
     module, _, function = target.partition(':')
     name = module.rsplit('.', 1)[-1]
+    from solartrack_ephemeris import jit
+    if name in LEAN_NODES:
+        jit.use_python()
+    else:
+        jit.numba_without_blas()
     for item in os.environ.get(IMPORT_DELAY_ENV, '').split(','):
         key, _, value = item.partition('=')
         if key.strip() == name and value.strip():

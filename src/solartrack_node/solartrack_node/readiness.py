@@ -14,11 +14,15 @@ An output is ready when all of these hold:
 2. the publisher has matched at least ``min_subscribers.<output>`` readers, and at least as
    many as the ROS graph shows subscriptions on the topic: a recorder or a viewer that was
    there first gets tick 0 too;
-3. the discovery grace (``discovery_grace_s``, 3 s, since the gate was made) is over, so
+3. the discovery grace (``discovery_grace_s``, 1 s, since the gate was made) is over, so
    that a recorder started earlier has discovered the new topics and subscribed. Measured
-   (benchmarks/bench_startup.py): ``solartrack record -a`` subscribed to ``/joint_states``
-   up to 2.2 s after the plant's publisher appeared; with a 1 s grace the plant stepped
-   tick 0 before that in 2 of 8 starts, and the recorder lost 735 and 2000 of 2000 states.
+   (benchmarks/bench_startup.py) with Fast DDS's default 3 s participant announcements:
+   ``solartrack record -a`` subscribed to ``/joint_states`` up to 2.2 s after the plant's
+   publisher appeared, and with a 1 s grace the plant stepped tick 0 before that in 2 of 8
+   starts (the recorder lost 735 and 2000 of 2000 states); the grace was 3 s. Every
+   solartrack process now announces every 0.5 s (solartrack_node.dds), which bounds that
+   delay by about 0.7 s, and the grace is 1 s again: docs/graph.md, "Start-up", has the
+   50 starts that measure it.
 
 A subscription that the graph shows but that never matches (an incompatible QoS) holds the
 start for ``unmatched_timeout_s`` at most: then the gate opens with a warning naming the topic.
@@ -78,7 +82,7 @@ class Readiness:
 
     """
 
-    def __init__(self, node, discovery_grace_s=3.0, unmatched_timeout_s=5.0,
+    def __init__(self, node, discovery_grace_s=1.0, unmatched_timeout_s=5.0,
                  clock=time.monotonic):
         self.node = node
         self.grace_s = float(discovery_grace_s)
@@ -147,7 +151,7 @@ class Readiness:
         return True, ''
 
 
-def params(outputs, discovery_grace_s=3.0):
+def params(outputs, discovery_grace_s=1.0):
     """
     Return the gate's parameters for a node's outputs.
 

@@ -27,7 +27,7 @@ import traceback
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 import rclpy.task
-from solartrack_node import entry
+from solartrack_node import dds, entry
 
 
 def settle_memory():
@@ -98,6 +98,7 @@ def run(node_factory, args=None, executable=None):
     def handler(signum, frame):
         stop.set()
 
+    dds.use_in_process()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     # Kept until the process ends: a signal during shutdown (a launch stopping everything
     # while this node finishes by itself) must not turn a clean end into a kill.

@@ -43,8 +43,8 @@ import dataclasses
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
+from solartrack_ephemeris import jit
 from solartrack_sim import _validate
 from solartrack_sim.errors import InputError
 from solartrack_sim.motor import GEARBOX_TORQUE_LIMIT_NM, TEST_BED_MOTOR
@@ -267,7 +267,7 @@ def with_back_emf(plant_config, actuator_config):
     return dataclasses.replace(plant_config, viscous_nm_s_rad=viscous)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def actuator_kernel(params, u_cmd_nm, qd_rad_s, out):
     """
     Convert torque commands into applied torques and electrical quantities, per axis.

@@ -35,8 +35,8 @@ import dataclasses
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
+from solartrack_ephemeris import jit
 from solartrack_sim import _validate
 from solartrack_sim.errors import InputError
 
@@ -145,7 +145,7 @@ class ChenConfig:
         return np.array(self.initial_state, dtype=np.float64)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _rhs(p, x, y, z):
     s = p[C_SCALE]
     a = p[C_A]
@@ -155,7 +155,7 @@ def _rhs(p, x, y, z):
             s * (x * y - p[C_B] * z))
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def chen_step_kernel(params, z, dt_s, z_out):
     """
     Advance the Chen system by one RK4 step; ``z`` and ``z_out`` may be the same array.
@@ -206,7 +206,7 @@ def chen_step_kernel(params, z, dt_s, z_out):
     return STATUS_OK
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def chen_output_kernel(params, z, eta_out):
     """
     Write the per-axis disturbance eta_i = gain * weight_i * x.

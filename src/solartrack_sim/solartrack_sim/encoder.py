@@ -29,8 +29,8 @@ import dataclasses
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
+from solartrack_ephemeris import jit
 from solartrack_sim import _validate
 from solartrack_sim.errors import InputError
 from solartrack_sim.motor import GEAR_RATIO
@@ -175,7 +175,7 @@ class EncoderConfig:
         return p
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def encoder_kernel(params, q_true_rad, noise_std_normal, out):
     """
     Measure both joint angles.

@@ -37,8 +37,8 @@ import dataclasses
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
+from solartrack_ephemeris import jit
 from solartrack_sim import _validate
 from solartrack_sim.errors import InputError, IntegrationError
 from solartrack_sim.motor import TEST_BED_MOTOR
@@ -342,14 +342,14 @@ class PlantConfig:
 # ---------------------------------------------------------------------------------------------
 # Scalar pieces of Eq. (38), shared by every kernel and vectorised function below.
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _d11(p, q2):
     c = math.cos(q2)
     s = math.sin(q2)
     return p[P_A] * c * c + p[P_IX2] * s * s + p[P_C0]
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _accel(p, q2, v1, v2, f1, f2, e1, e2):
     # Eq. (38) solved for qdd (D is diagonal), with Eq. (1) or Eq. (2) for eta.
     c = math.cos(q2)
@@ -368,7 +368,7 @@ def _accel(p, q2, v1, v2, f1, f2, e1, e2):
     return n1 / d11 + e1, n2 / d22 + e2                # Eq. (2): eta is an acceleration
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _coulomb(fc, d, h, v_old, v_new):
     # Implicit Euler for d v' = -fc sgn(v) applied after the smooth step: stick when the
     # friction impulse can stop the axis within the step, else slide against the motion.
@@ -387,7 +387,7 @@ def _coulomb(fc, d, h, v_old, v_new):
     return v, 0.5 * h * (v - v_new), False
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _rk4(params, q1, q2, v1, v2, f1, f2, e1, e2, h):
     # Classical RK4 on x' = [qd, qdd(q2, qd)] (Eqs. (39)-(40)); q1 does not enter.
     a1, b1 = _accel(params, q2, v1, v2, f1, f2, e1, e2)
@@ -411,7 +411,7 @@ def _rk4(params, q1, q2, v1, v2, f1, f2, e1, e2, h):
             v2 + w * (b1 + 2.0 * b2 + 2.0 * b3 + b4))
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def stiffness_bound(params, q2, v1, v2, f1, f2, e1, e2):
     """
     Return a bound of the spectral radius of Eq. (38)'s Jacobian at a state. [1/s].
@@ -444,7 +444,7 @@ def stiffness_bound(params, q2, v1, v2, f1, f2, e1, e2):
     return av + math.sqrt(aq)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _substeps(params, q2, v1, v2, f1, f2, e1, e2, h):
     lam_h = h * stiffness_bound(params, q2, v1, v2, f1, f2, e1, e2)
     if not lam_h > SUBSTEP_LAMBDA_H:
@@ -454,7 +454,7 @@ def _substeps(params, q2, v1, v2, f1, f2, e1, e2, h):
     return int(math.ceil(lam_h / SUBSTEP_LAMBDA_H))
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def plant_step_kernel(params, x, inputs, dt_s, x_out):
     """
     Advance the plant by one RK4 step of Eq. (38) with the inputs held (ZOH).
@@ -561,7 +561,7 @@ def plant_step_kernel(params, x, inputs, dt_s, x_out):
     return STATUS_OK
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def energy_kernel(params, x):
     """
     Return the kinetic plus potential energy of the plant.
@@ -587,7 +587,7 @@ def energy_kernel(params, x):
             + params[P_MGL] * math.sin(q2))
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _jacobian(p, x, u, a_out, b_out):
     # Analytic partial derivatives of Eqs. (39)-(40) (viscous friction included, Coulomb not).
     q2 = x[1]
@@ -622,7 +622,7 @@ def _jacobian(p, x, u, a_out, b_out):
     b_out[3, 1] = 1.0 / d22
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _pieces_many(p, q2, v1, v2, d_out, c_out, g_out, f_out):
     # Eq. (38) matrices and Eq. (40) f, G for arrays of (q2, q1dot, q2dot).
     for n in range(q2.shape[0]):

@@ -19,7 +19,7 @@ tick from Python. There is no second implementation of the plant's tick.
 Every kernel returns fault bits (``FAULT_*``) or a plant status and never raises.
 """
 
-import numba
+from solartrack_ephemeris import jit
 from solartrack_sim import actuator as sa
 from solartrack_sim import chen as sc
 from solartrack_sim import encoder as se
@@ -43,7 +43,7 @@ T_ELEC = 4          # 2: supply power [W]
 N_TERMS = 6
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def sense_kernel(enc_p, x, noise, enc_out):
     """
     Read both joint angles of the plant state through the encoders.
@@ -71,7 +71,7 @@ def sense_kernel(enc_p, x, noise, enc_out):
     return 0
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def actuate_kernel(act_p, chen_p, wind_p, use_chen, use_wind, u, x, chen, wind, act_out,
                    wind_out, eta, plant_in):
     """
@@ -123,7 +123,7 @@ def actuate_kernel(act_p, chen_p, wind_p, use_chen, use_wind, u, x, chen, wind, 
     return fault
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def plant_step_damped_kernel(plant_p, x, plant_in, dt_s, x_out):
     """
     One plant step with the actuator's back-EMF damping of the sample (``plant_in[4:6]``).
@@ -141,7 +141,7 @@ def plant_step_damped_kernel(plant_p, x, plant_in, dt_s, x_out):
     return sp.plant_step_kernel(p, x, plant_in, dt_s, x_out)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def energy_terms_kernel(act_out, x, terms):
     """
     Write the instantaneous energy terms of a sample (docs/design.md, "Energy").
@@ -164,7 +164,7 @@ def energy_terms_kernel(act_out, x, terms):
         terms[T_ELEC + axis] = act_out[sa.OUT_P_SUPPLY + axis]
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def energy_accumulate_kernel(acc, base, dt_s, terms):
     """
     Integrate one sample's energy terms, in place (rectangle rule: u is held over the sample).
@@ -192,7 +192,7 @@ def energy_accumulate_kernel(acc, base, dt_s, terms):
     acc[base + 5] += terms[T_ELEC + 1] * dt_s
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def advance_kernel(plant_p, chen_p, wind_p, use_chen, use_wind, x, plant_in, chen, wind,
                    wind_normals, dt_s):
     """
@@ -231,7 +231,7 @@ def advance_kernel(plant_p, chen_p, wind_p, use_chen, use_wind, x, plant_in, che
     return status
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def advance_substeps_kernel(plant_p, chen_p, use_chen, x, plant_in, chen, dt_s, substeps):
     """
     Integrate the plant (and the Chen load) over one sample in ``substeps`` equal RK4 steps.

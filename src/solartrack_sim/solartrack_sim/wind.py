@@ -37,8 +37,8 @@ import dataclasses
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
+from solartrack_ephemeris import jit
 from solartrack_sim import _validate
 from solartrack_sim.errors import InputError
 
@@ -194,7 +194,7 @@ class WindConfig:
         return p
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def wind_step_kernel(params, w, normals, dt_s, w_out):
     """
     Advance the gust state [u', v'] by one exact Ornstein-Uhlenbeck step.
@@ -234,7 +234,7 @@ def wind_step_kernel(params, w, normals, dt_s, w_out):
     return STATUS_OK
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def wind_torque_kernel(params, w, q_rad, out):
     """
     Write the wind's load torque about both joints for the current gusts and pose.

@@ -23,7 +23,6 @@ import dataclasses
 import math
 from typing import NamedTuple, Optional
 
-import numba
 import numpy as np
 from solartrack_control import layout as cl
 from solartrack_control import NominalModel, parse_controller
@@ -31,6 +30,7 @@ from solartrack_control.adaptive import adaptive_kernel
 from solartrack_control.errors import ControlError
 from solartrack_control.ladrc import ladrc_kernel
 from solartrack_control.pid import pid_kernel
+from solartrack_ephemeris import jit
 from solartrack_ephemeris import kernel as ek
 from solartrack_ephemeris import layout as el
 from solartrack_sim import actuator as sa
@@ -433,7 +433,7 @@ def initial_state(assembly):
                     np.zeros(2), np.zeros(mt.N_LOSS))
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _controller_step(kind, p, s, inputs, dt_s, out):
     if kind == 0 or kind == 1:
         adaptive_kernel(p, s, inputs, dt_s, s, out)
@@ -443,7 +443,7 @@ def _controller_step(kind, p, s, inputs, dt_s, out):
         pid_kernel(p, s, inputs, dt_s, s, out)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def run_chunk_kernel(kind, k0, n_steps, k_last, dt_s, dt_ns, decimation, settle_s, use_chen,
                      use_wind, ref_p, ref_c, enc_p, ctl_p, act_p, plant_p, chen_p, wind_p,
                      x, ctl, chen, wind, acc, faults, tau_prev, enc_normals, wind_normals,

@@ -22,8 +22,8 @@ Definitions (docs/design.md, "Energy"; paper Section 4.2):
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
+from solartrack_ephemeris import jit
 from solartrack_ephemeris.geometry import pointing_error_kernel
 from solartrack_sim.tick import energy_accumulate_kernel
 
@@ -44,7 +44,7 @@ SETTLED = N_BLOCK          # offset of the settled block
 N_ACC = 2 * N_BLOCK
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def _add(acc, base, dt_s, e1, e2, p, d2, terms):
     acc[base + ACC_SAMPLES] += 1.0
     acc[base + ACC_DURATION] += dt_s
@@ -62,7 +62,7 @@ def _add(acc, base, dt_s, e1, e2, p, d2, terms):
     energy_accumulate_kernel(acc, base + ACC_EFFORT, dt_s, terms)
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def accumulate_kernel(acc, dt_s, t_s, settle_s, x_true, q_ref, x_hat, terms):
     """
     Integrate one control sample into the accumulator, in place.
@@ -164,7 +164,7 @@ def decode(acc, block=0):
 N_LOSS = 2
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def dni_at_kernel(dni_p, t_s):
     """
     Interpolate a clear-sky DNI table linearly at a time of the window.
@@ -196,7 +196,7 @@ def dni_at_kernel(dni_p, t_s):
     return dni_p[1 + i] * (1.0 - f) + dni_p[2 + i] * f
 
 
-@numba.njit(cache=True, error_model='numpy')
+@jit.njit(cache=True, error_model='numpy')
 def dni_loss_kernel(loss, dt_s, t_s, settle_s, x_true, q_ref, dni_w_m2):
     """
     Integrate one sample of the collector loss DNI (1 - cos p) into `loss`, in place.

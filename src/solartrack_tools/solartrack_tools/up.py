@@ -128,9 +128,10 @@ class _Monitor:
         from rclpy.node import Node
         from solartrack_bag import topics
         from solartrack_msgs.msg import TrackingMetrics
-        from solartrack_node import qos
+        from solartrack_node import dds, qos
         from solartrack_node.spin import make_executor
 
+        dds.use_in_process()
         rclpy.init(args=['--ros-args', '-r', '__node:=solartrack_up'],
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.rclpy = rclpy
