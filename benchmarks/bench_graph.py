@@ -14,8 +14,17 @@ process runs on a private domain with loopback-only discovery.
    publication to the next command's arrival) and the deadline-miss fractions.
 2. Lockstep speed: simulated seconds per wall second of the same run in the four variants
    (one process per node or the plant and the controller composed; recording or not).
-3. CPU share (CPU seconds per wall second while running) and resident memory per node.
-4. ``--equivalence``: all four controllers in both cases for 60 s against the engine.
+3. CPU share (CPU seconds per wall second while running) and resident memory per node,
+   against the targets of issue 18 (120 MB for the sun reference, metrics, recorder, player
+   and supervisor; 180 MB for the plant and controller).
+4. Start-up: a 5 s lockstep run's wall time, and the time from ``up`` starting the node
+   processes to the first command (the plant's tick 0).
+5. Real-time scheduling (solartrack_node.realtime), in the same run: the realtime graph again
+   with the plant and the controller at SCHED_FIFO 50, memory locked, pinned to CPUs 0 and 1;
+   deadline misses and period errors against the run without, and what the recorder and the
+   metrics node lose (states recorded and samples measured per plant tick). Skipped with the
+   reason where the process may not use SCHED_FIFO.
+6. ``--equivalence``: all four controllers in both cases for 60 s against the engine.
 """
 
 import argparse
@@ -56,8 +65,8 @@ def env(domain):
     return e
 
 
-def up(domain, tmp, *args, record=False):
-    run_dir = Path(tmp) / f'run{domain}'
+def up(domain, tmp, *args, record=False, tag=''):
+    run_dir = Path(tmp) / f'run{domain}{tag}'
     command = [str(ROOT / '.venv' / 'bin' / 'solartrack'), 'up', '--quiet', *args]
     if record:
         command += ['--record', str(run_dir)]
@@ -70,7 +79,10 @@ def up(domain, tmp, *args, record=False):
     else:
         summary_dir = max((p for p in Path(tmp).iterdir() if p.name.startswith('solartrack-up')),
                           key=lambda p: p.stat().st_mtime)
-    return json.loads((summary_dir / 'summary.json').read_text())
+    summary = json.loads((summary_dir / 'summary.json').read_text())
+    summary['run_dir'] = str(summary_dir)
+    summary['record_dir'] = str(run_dir) if record else None
+    return summary
 
 
 def diag(summary, node, task):
@@ -136,13 +148,92 @@ def speed(tmp, seconds):
     return results
 
 
+#: Issue 18's resident-memory targets per node. [MB]
+RSS_TARGET_MB = {'sun_reference': 120, 'metrics': 120, 'recorder': 120, 'player': 120,
+                 'supervisor': 120, 'plant': 180, 'controller': 180, 'stm32_bridge': 180}
+
+
 def usage(summaries):
-    print('\n3. CPU share (CPU s per wall s of the run) and peak resident memory per node')
+    print('\n3. CPU share (CPU s per wall s of the run) and peak resident memory per node '
+          '(target in brackets)')
     for title, s in summaries:
         wall = s['wall_s']
         parts = ', '.join(f'{n} {v["cpu_s"] / wall:.0%} {v["rss_max_mb"]:.0f} MB'
+                          f' ({RSS_TARGET_MB.get(n, "-")})'
                           for n, v in s['nodes'].items() if v['cpu_s'] is not None)
         print(f'   {title}: {parts}')
+
+
+def _first_tick_s(summary):
+    """Seconds from the node processes' start (their params.yaml) to the plant's tick 0."""
+    import re
+    run_dir = Path(summary['run_dir'])
+    started = (run_dir / 'params.yaml').stat().st_mtime
+    for name in ('plant.log', 'plant+controller.log'):
+        log = run_dir / 'logs' / name
+        if log.exists():
+            for line in log.read_text(errors='replace').splitlines():
+                m = re.match(r'\[\w+\] \[(\d+\.\d+)\] \[\w+\]: stepping from tick 0', line)
+                if m:
+                    return float(m.group(1)) - started
+    return math.nan
+
+
+def startup(tmp):
+    print('\n4. start-up: 5 s lockstep PID runs (before issue 18: 13-18 s of wall time)')
+    for domain, layout in ((46, 'processes'), (47, 'composed')):
+        s = up(domain, tmp, '--mode', 'lockstep', '--layout', layout, '--controller', 'pid',
+               '--duration', '5', record=True, tag='start')
+        print(f'   {layout:10s} wall {s["wall_s"]:5.1f} s; node processes -> first command '
+              f'{_first_tick_s(s):4.1f} s (target 1.5 s)')
+
+
+def _counts(summary, seconds):
+    from solartrack_bag.reader import read_bag
+    plant = diag(summary, 'plant', 'plant')
+    ticks = plant.get('tick', math.nan)
+    bag = read_bag(summary['record_dir'], ['/joint_states', '/effort_controller/commands'])
+    return (ticks, len(bag['/joint_states']), len(bag['/effort_controller/commands']),
+            summary.get('samples', 0))
+
+
+RT_PARAMS = ('plant.realtime.priority=50', 'plant.realtime.lock_memory=true',
+             'plant.realtime.cpu=0', 'controller.realtime.priority=50',
+             'controller.realtime.lock_memory=true', 'controller.realtime.cpu=1')
+
+
+def scheduling(tmp, seconds):
+    import os as _os
+    try:
+        _os.sched_setscheduler(0, _os.SCHED_FIFO, _os.sched_param(1))
+        _os.sched_setscheduler(0, _os.SCHED_OTHER, _os.sched_param(0))
+    except PermissionError:
+        print('\n5. real-time scheduling: skipped, this process may not use SCHED_FIFO '
+              '(ulimit -r 0, no CAP_SYS_NICE)')
+        return
+    print(f'\n5. real-time scheduling, realtime 1 kHz AADRC, {seconds:g} s each, recording '
+          '(the plant and the controller at SCHED_FIFO 50, memory locked, CPUs 0 and 1)')
+    print('   options   misses  period err p99   max     cmd latency p99  plant ticks '
+          'without cmd  bag states  bag cmds  metrics samples')
+    rows = {}
+    for domain, (name, params) in enumerate((('off', ()), ('on', RT_PARAMS),
+                                             ('off', ()), ('on', RT_PARAMS)), 54):
+        args = ['--mode', 'realtime', '--controller', 'aadrc', '--start', '11:00',
+                '--duration', str(seconds), '--settle', str(seconds / 3)]
+        for item in params:
+            args += ['--param', item]
+        s = up(domain, tmp, *args, record=True, tag=name)
+        t = diag(s, 'controller', 'timing')
+        plant = diag(s, 'plant', 'plant')
+        ticks, states, cmds, samples = _counts(s, seconds)
+        rows.setdefault(name, []).append(t['period_error_p99_s'])
+        print(f'   {name:8s} {t["deadline_misses"] / t["ticks"]:6.1%}  '
+              f'{t["period_error_p99_s"] * 1e6:8.0f} us {t["period_error_max_s"] * 1e6:7.0f} us'
+              f'  {plant["command latency p99 s"] * 1e6:9.0f} us  '
+              f'{plant["ticks without a new command"] / ticks:12.1%}  '
+              f'{states / ticks:10.1%} {cmds / ticks:9.1%}  {samples / ticks:10.1%}')
+    on, off = np.median(rows['on']), np.median(rows['off'])
+    print(f'   p99 period error with / without: {on / off:.2f}x (medians of two runs each)')
 
 
 def equivalence(tmp):
@@ -174,6 +265,8 @@ def main():
         lockstep = speed(tmp, args.seconds)
         usage([('realtime', realtime), ('lockstep, processes, recording',
                                         lockstep[('processes', True)])])
+        startup(tmp)
+        scheduling(tmp, args.seconds)
         if args.equivalence:
             equivalence(tmp)
 

@@ -21,7 +21,9 @@ Both are tested byte for byte against rclpy's own serialization (test/bag/test_w
 """
 
 import struct
+from typing import NamedTuple
 
+import numpy as np
 from solartrack_bag.cdr import CDR_HEADER, encode_message, HEADER_SIZE, message_layout
 from solartrack_bag.errors import CdrError
 from solartrack_bag.msgdef import default_registry
@@ -224,3 +226,235 @@ def _reader(spec, data):
         spans = tuple((sub[1], sub[1] + sub[2]) for sub in subs)
         return lambda d: tuple(bytes(d[a:b]).decode('utf-8', 'replace') for a, b in spans)
     raise CdrError(f'unsupported leaf kind {kind!r}')
+
+
+# ------------------------------------------------------------------------------------------
+# trajectory_msgs/JointTrajectory, decoded into arrays.
+
+class JointTrajectoryArrays(NamedTuple):
+    """A JointTrajectory message as arrays (what the graph's nodes need of one)."""
+
+    stamp_ns: int                 # header.stamp [ns]
+    joint_names: tuple            # joint names, in the message's order
+    times_ns: np.ndarray          # int64[n] points' time_from_start [ns]
+    positions: np.ndarray         # float64[n, J]; J = 0 where the points have none
+    velocities: np.ndarray        # float64[n, J'] (J' = 0: none given)
+    accelerations: np.ndarray     # float64[n, J'']
+
+
+class _Cursor:
+    """A bounds-checked reader of a CDR payload (offsets from the buffer's start)."""
+
+    def __init__(self, data, offset):
+        self.data = data
+        self.pos = offset
+
+    def align(self, n):
+        self.pos += (-(self.pos - HEADER_SIZE)) % n
+
+    def need(self, size, what):
+        if self.pos + size > len(self.data):
+            raise CdrError(f'JointTrajectory: the message ends inside {what} '
+                           f'(offset {self.pos}, {len(self.data)} bytes)')
+
+    def u32(self, what):
+        self.align(4)
+        self.need(4, what)
+        value = _U32.unpack_from(self.data, self.pos)[0]
+        self.pos += 4
+        return value
+
+    def i32(self, what):
+        self.align(4)
+        self.need(4, what)
+        value = struct.unpack_from('<i', self.data, self.pos)[0]
+        self.pos += 4
+        return value
+
+    def string(self, what):
+        size = self.u32(what)
+        if size == 0:
+            raise CdrError(f'JointTrajectory: {what} has length 0 (no terminating NUL)')
+        self.need(size, what)
+        raw = bytes(self.data[self.pos:self.pos + size])
+        if raw[-1] != 0:
+            raise CdrError(f'JointTrajectory: {what} is not NUL terminated')
+        self.pos += size
+        try:
+            return raw[:-1].decode('utf-8')
+        except UnicodeDecodeError:
+            raise CdrError(f'JointTrajectory: {what} is not UTF-8') from None
+
+    def doubles(self, what):
+        """Return (count, offset of the first double) of a float64[] and skip it."""
+        count = self.u32(what + ' length')
+        if count:
+            self.align(8)
+        self.need(8 * count, what)
+        start = self.pos
+        self.pos += 8 * count
+        return count, start
+
+
+#: Fields of a JointTrajectoryPoint, in order (each float64[]), then time_from_start.
+_POINT_SEQUENCES = ('positions', 'velocities', 'accelerations', 'effort')
+
+
+class _Point(NamedTuple):
+    """Where one walked point's fields are (absolute offsets)."""
+
+    start: int
+    end: int
+    lengths: tuple        # element counts of the four sequences
+    length_at: tuple      # offsets of their length fields
+    data_at: tuple        # offsets of their first double
+    time_at: int          # offset of time_from_start
+
+
+def _walk_point(cursor, index):
+    """Walk one point from the cursor (moved past it)."""
+    start = cursor.pos
+    lengths, length_at, data_at = [], [], []
+    for name in _POINT_SEQUENCES:
+        cursor.align(4)
+        length_at.append(cursor.pos)
+        count, at = cursor.doubles(f'points[{index}].{name}')
+        lengths.append(count)
+        data_at.append(at)
+    cursor.align(4)
+    cursor.need(8, f'points[{index}].time_from_start')
+    time_at = cursor.pos
+    cursor.pos += 8
+    return _Point(start, cursor.pos, tuple(lengths), tuple(length_at), tuple(data_at), time_at)
+
+
+def decode_joint_trajectory(data, max_points=10_000_000):
+    """
+    Decode a serialized trajectory_msgs/JointTrajectory into arrays.
+
+    rclpy's own conversion makes a Python object of every point (18 ms for 1441 points
+    here, in the loop thread of the node that takes it: docs/graph.md, "Reference changes").
+    This reads the CDR bytes: the first three points are walked, and when every point has the
+    same sequence lengths (the graph's trajectories do) the rest are read through strided
+    numpy views: with the doubles 8-aligned the layout repeats every point or every second
+    point (:func:`_strided`). Any other message is walked point by point. A malformed
+    message raises :class:`CdrError` naming what is wrong.
+
+    Parameters
+    ----------
+    data : bytes-like
+        The serialized message (rclpy ``raw=True``), with its 4-byte encapsulation header.
+    max_points : int
+        More points than this are refused (a corrupted count). [-]
+
+    Returns
+    -------
+    JointTrajectoryArrays
+        The stamp, the joint names and per-point arrays (copies, independent of ``data``).
+
+    Raises
+    ------
+    CdrError
+        If the message is not a little-endian CDR JointTrajectory or is malformed.
+
+    """
+    data = memoryview(data).cast('B')
+    if len(data) < HEADER_SIZE or bytes(data[:2]) != CDR_HEADER[:2]:
+        raise CdrError('JointTrajectory: not a little-endian CDR message')
+    cur = _Cursor(data, HEADER_SIZE)
+    sec = cur.i32('header.stamp.sec')
+    nanosec = cur.u32('header.stamp.nanosec')
+    cur.string('header.frame_id')
+    n_names = cur.u32('joint_names length')
+    if n_names * 5 > len(data):
+        raise CdrError(f'JointTrajectory: {n_names} joint names cannot be in {len(data)} bytes')
+    names = tuple(cur.string(f'joint_names[{i}]') for i in range(n_names))
+    n = cur.u32('points length')
+    if n > max_points or n * 24 > len(data):
+        raise CdrError(f'JointTrajectory: {n} points cannot be in {len(data)} bytes')
+    stamp_ns = sec * 1_000_000_000 + nanosec
+    if n == 0:
+        return JointTrajectoryArrays(stamp_ns, names, np.zeros(0, dtype=np.int64),
+                                     np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)))
+    walked = [_walk_point(cur, i) for i in range(min(n, 3))]
+    arrays = _strided(data, n, walked) if n > 3 else None
+    if arrays is None:
+        arrays = _walked(data, n, walked[0].start)
+    return JointTrajectoryArrays(stamp_ns, names, *arrays)
+
+
+def _phase(point):
+    """Return a point's alignment phase: its start modulo 8 in the payload (0 or 4)."""
+    return (point.start - HEADER_SIZE) % 8
+
+
+def _strided(data, n, walked):
+    """
+    Read n points whose layout repeats (see decode_joint_trajectory), or return None.
+
+    Points start 4-aligned, so a point's layout depends on its start modulo 8 only. Either
+    points 1 and 2 have the same phase (then every point from 1 on has point 1's layout,
+    one point apart) or points 0 and 2 have (the layouts alternate, two points apart).
+    """
+    p0, p1, p2 = walked
+    if not p0.lengths == p1.lengths == p2.lengths or p1.start != p0.end \
+            or p2.start != p1.end:
+        return None
+    if _phase(p1) == _phase(p2):
+        first, phases = 1, (p1,)
+    else:
+        first, phases = 0, (p0, p1)
+    sizes = [p.end - p.start for p in phases]
+    stride = sum(sizes)
+    period = len(phases)
+    m = n - first
+    end = phases[0].start + (m // period) * stride + sum(sizes[:m % period])
+    if end > len(data):
+        return None
+    counts = [(m - phase + period - 1) // period for phase in range(period)]
+    for phase, point in enumerate(phases):
+        for k, expected in enumerate(point.lengths):
+            got = np.ndarray((counts[phase],), '<u4', data, point.length_at[k], (stride,))
+            if not np.all(got == expected):
+                return None
+    out = []
+    for k in range(3):
+        width = p0.lengths[k]
+        arr = np.empty((n, width))
+        if width:
+            if first:
+                arr[0] = np.frombuffer(data, '<f8', width, p0.data_at[k])
+            for phase, point in enumerate(phases):
+                arr[first + phase::period] = np.ndarray(
+                    (counts[phase], width), '<f8', data, point.data_at[k], (stride, 8))
+        out.append(arr)
+    times = np.empty(n, dtype=np.int64)
+    if first:
+        s0, ns0 = struct.unpack_from('<iI', data, p0.time_at)
+        times[0] = s0 * 1_000_000_000 + ns0
+    for phase, point in enumerate(phases):
+        sec = np.ndarray((counts[phase],), '<i4', data, point.time_at, (stride,))
+        nsec = np.ndarray((counts[phase],), '<u4', data, point.time_at + 4, (stride,))
+        times[first + phase::period] = sec.astype(np.int64) * 1_000_000_000 + nsec
+    return (times, *out)
+
+
+def _walked(data, n, first):
+    """Read n points by walking each one."""
+    cur = _Cursor(data, first)
+    rows = ([], [], [])
+    times = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        point = _walk_point(cur, i)
+        for k in range(3):
+            rows[k].append(np.frombuffer(data, '<f8', point.lengths[k], point.data_at[k]))
+        s, ns = struct.unpack_from('<iI', data, point.time_at)
+        times[i] = s * 1_000_000_000 + ns
+    out = []
+    for k, name in enumerate(_POINT_SEQUENCES[:3]):
+        widths = sorted({len(r) for r in rows[k]})
+        if len(widths) != 1:
+            raise CdrError(f'JointTrajectory: the points have {name} of different lengths '
+                           f'{widths}')
+        out.append(np.array(rows[k], dtype=np.float64).reshape(n, widths[0]))
+    return (times, *out)

@@ -275,6 +275,55 @@ def knots_from_uniform_points(t0_ns, times_from_start_ns, positions, velocities,
     return Knots(t0_ns, step, *arrays)
 
 
+def knots_from_message(data, derivatives=True):
+    """
+    Return the Knots of a serialized trajectory_msgs/JointTrajectory (the graph's reference).
+
+    The one conversion every node that takes the reference uses (controller, plant, metrics,
+    supervisor): the CDR bytes of an rclpy ``raw=True`` subscription are decoded into arrays
+    (solartrack_bag.wire.decode_joint_trajectory: 0.4 ms for 1441 points, against 18 ms for
+    rclpy's message objects), the joints are put in :data:`JOINT_NAMES` order by the
+    message's ``joint_names``, and :func:`knots_from_uniform_points` checks the rest.
+
+    Parameters
+    ----------
+    data : bytes-like
+        The serialized message.
+    derivatives : bool
+        False: take the positions only, with zero rates and accelerations (a start pose).
+
+    Returns
+    -------
+    Knots
+        The knot data.
+
+    Raises
+    ------
+    ValueError
+        solartrack_bag.CdrError for a malformed message, InputError for one that names no
+        azimuth or elevation joint, whose points lack them, or that
+        :func:`knots_from_uniform_points` refuses.
+
+    """
+    from solartrack_bag import wire
+    arrays = wire.decode_joint_trajectory(data)
+    names = list(arrays.joint_names)
+    try:
+        index = [names.index(j) for j in JOINT_NAMES]
+    except ValueError:
+        raise InputError(f'joint_names {names} lack {JOINT_NAMES}') from None
+    fields = (('positions', arrays.positions), ('velocities', arrays.velocities),
+              ('accelerations', arrays.accelerations))
+    picked = []
+    for name, values in (fields if derivatives else fields[:1]):
+        if values.shape[0] and values.shape[1] <= max(index):
+            raise InputError(f'the points have {values.shape[1]} {name} for joint_names {names}')
+        picked.append(values[:, index] if values.shape[0] else values.reshape(0, 2))
+    if not derivatives:
+        picked += [np.zeros_like(picked[0]), np.zeros_like(picked[0])]
+    return knots_from_uniform_points(arrays.stamp_ns, arrays.times_ns, *picked)
+
+
 class ReferenceFollower:
     """
     Evaluate the latest received trajectory at message stamps (controller and metrics nodes).

@@ -21,7 +21,7 @@ import traceback
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 from solartrack_node import dds
-from solartrack_node.spin import make_executor, settle_memory
+from solartrack_node.spin import apply_realtime, make_executor, settle_memory
 
 
 def _factory(spec):
@@ -59,6 +59,11 @@ def run(specs, args=None):
         for node in nodes:
             executor.add_node(node)
         settle_memory()
+        try:
+            apply_realtime(nodes)
+        except ValueError as error:
+            print(f'container: error: {error}', file=sys.stderr)
+            return 2
         try:
             while not stop.is_set() and rclpy.ok() and not any(
                     getattr(node, 'finished', False) for node in nodes):

@@ -120,6 +120,11 @@ def run(node_factory, args=None, executable=None):
         executor = make_executor()
         executor.add_node(node)
         settle_memory()
+        try:
+            apply_realtime([node])
+        except ValueError as error:
+            print(f'{executable}: error: {error}', file=sys.stderr)
+            return 2
         if getattr(node, 'nice_increment', 0):
             # A passive consumer yields the CPU to the loop's nodes; its keep-all queues absorb
             # the delay (docs/graph.md, "Process layout").
@@ -168,6 +173,33 @@ def run(node_factory, args=None, executable=None):
         # the default handlers back, and a SIGINT then ends the process with status -2.
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, signal.SIG_IGN)
+
+
+def apply_realtime(nodes):
+    """
+    Apply the nodes' real-time options (solartrack_node.realtime) to this thread and process.
+
+    Call in the thread that spins the nodes, before the first spin. A node with options has
+    a ``realtime_values`` mapping (its ``realtime.*`` parameters); the strictest of several
+    (a container) is taken per option.
+
+    Raises
+    ------
+    solartrack_node.params.ParameterError
+        One line: an option this process is not permitted.
+
+    """
+    from solartrack_node import realtime
+    asked = [getattr(n, 'realtime_values', None) or {} for n in nodes]
+    asked = [a for a in asked if realtime.requested(a)]
+    if not asked:
+        return
+    merged = {'realtime.lock_memory': any(a.get('realtime.lock_memory') for a in asked),
+              'realtime.priority': max(a.get('realtime.priority', 0) for a in asked),
+              'realtime.cpu': max(a.get('realtime.cpu', -1) for a in asked)}
+    done = realtime.apply(merged)
+    for node in nodes:
+        node.get_logger().info(f'real time: {done}')
 
 
 def run_with_parameters(node_factory, node_name, parameters, executable=None, ros_args=()):

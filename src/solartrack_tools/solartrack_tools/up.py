@@ -24,9 +24,11 @@ import time
 
 from solartrack_tools.errors import ArgumentError
 
-#: Order in which the nodes are stopped: the source of data first, the recorder last.
-STOP_ORDER = ('plant', 'stm32_bridge', 'plant+controller', 'controller', 'supervisor',
-              'sun_reference', 'metrics', 'recorder', 'board')
+#: Order in which the nodes are stopped: the sources of data first, the recorder last. The
+#: processes of one stage stop together (a node's shutdown takes 0.3-0.5 s, mostly rclpy's and
+#: DDS's; one after the other, the stop took 2-3 s of a 5 s run).
+STOP_STAGES = (('plant', 'stm32_bridge', 'plant+controller', 'controller', 'supervisor',
+                'sun_reference'), ('metrics',), ('recorder',), ('board',))
 
 
 def add_arguments(parser):
@@ -320,17 +322,22 @@ def start_stall(monitor, names, since_s):
             + ('; '.join(waits) if waits else 'no node says what it waits for'))
 
 
-def _stop(process, name, log, timeout_s=10.0):
-    if process.poll() is None:
+def _stop(processes, names, log, timeout_s=10.0):
+    """Stop the named processes together (SIGINT, then a kill after the timeout)."""
+    running = {n: processes[n] for n in names if n in processes and processes[n].poll() is None}
+    for process in running.values():
         process.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout_s
+    killed = []
+    for name, process in running.items():
         try:
-            process.wait(timeout=timeout_s)
+            process.wait(timeout=max(0.0, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
             log(f'{name} did not stop within {timeout_s:g} s: killed')
             process.kill()
             process.wait()
-            return False
-    return True
+            killed.append(name)
+    return killed
 
 
 def run(args):
@@ -465,12 +472,10 @@ def run(args):
                       file=sys.stderr, flush=True)
         if stop_requested:
             log('stopping (signal)')
-        for name in STOP_ORDER:
-            if name in processes:
-                if name == 'recorder':
-                    monitor.spin(0.3)
-                if not _stop(processes[name], name, log):
-                    failed.append(name)
+        for stage in STOP_STAGES:
+            if 'recorder' in stage and 'recorder' in processes:
+                monitor.spin(0.3)
+            failed += _stop(processes, stage, log)
         for name, process in processes.items():
             if process.returncode not in (0, None) and name not in failed:
                 failed.append(name)

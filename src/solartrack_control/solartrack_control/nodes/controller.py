@@ -30,7 +30,7 @@ from solartrack_control.loop import ControlLoop, DEFAULT_LIMITS_RAD, fault_code,
 from solartrack_control.nodes.messages import CommandWriter, MeasurementReader, StateWriter
 from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import ControllerState
-from solartrack_node import diagnostics, qos, readiness
+from solartrack_node import diagnostics, qos, readiness, realtime
 from solartrack_node.params import build_dataclass, dataclass_params, declare, on_set, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
@@ -58,6 +58,7 @@ COMMON = [
           'Highest accepted measured angle per joint. [rad]'),
     *readiness.params({'commands': (0, '', 'the commands'),
                        'controller_state': (0, '', 'the controller state')}),
+    *realtime.PARAMS,
 ]
 STATE_CHANGING = ('dt_s', 'window_s')
 
@@ -83,6 +84,7 @@ class ControllerNode(Node):
         self.gain_params = dataclass_params(self.defaults, algorithm, _describe, STATE_CHANGING)
         self.params = COMMON + self.gain_params
         self.values = declare(self, self.params)
+        self.realtime_values = {spec.name: self.values[spec.name] for spec in realtime.PARAMS}
         config = build_dataclass(self.spec.config_class, self.defaults, self.values, algorithm)
         self.loop = ControlLoop(config, self._limits(self.values),
                                 int(self.values['stale_after_s'] * 1e9),
@@ -101,7 +103,7 @@ class ControllerNode(Node):
         self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE,
                                                qos.LOOP)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                 self.on_trajectory, qos.LATCHED)
+                                 self.on_trajectory, qos.LATCHED, raw=True)
         self.gate = readiness.from_values(self, self.values, {'commands': self.pub_cmd,
                                                               'controller_state': self.pub_state})
         self.waiting_for = ''
@@ -183,9 +185,9 @@ class ControllerNode(Node):
         return None
 
     # ------------------------------------------------------------------ inputs
-    def on_trajectory(self, msg):
+    def on_trajectory(self, data):
         """
-        Take a new reference trajectory (knots of the table), or refuse it.
+        Take a new reference trajectory (knots of the table, serialized), or refuse it.
 
         A refused trajectory (malformed, badly stamped, absurd knots: docs/graph.md, "Bad
         input") drops the reference: the controller sends its safe command with an ERROR
@@ -194,13 +196,9 @@ class ControllerNode(Node):
         is taken (every tick is then "reference expired", the safe command) with an ERROR.
         """
         try:
-            knots = trajectory.knots_from_uniform_points(
-                msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-                [p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec
-                 for p in msg.points],
-                *_ordered(msg))
+            knots = trajectory.knots_from_message(data)
             table = trajectory.table_from_knots(knots)
-        except (ValueError, IndexError, TypeError) as error:
+        except ValueError as error:
             self.loop.follower.table = None
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}; '
                                  'safe command until a good one arrives', diagnostics.ERROR)
@@ -349,18 +347,6 @@ class ControllerNode(Node):
         """Let the last command and state reach their subscribers."""
         for publisher in (self.pub_cmd, self.pub_state):
             publisher.wait_for_all_acked(_duration(10.0))
-
-
-def _ordered(msg):
-    names = list(msg.joint_names)
-    try:
-        index = [names.index(j) for j in trajectory.JOINT_NAMES]
-    except ValueError:
-        raise ValueError(f'joint_names {names} lack {trajectory.JOINT_NAMES}') from None
-    pos = [[p.positions[i] for i in index] for p in msg.points]
-    vel = [[p.velocities[i] for i in index] for p in msg.points]
-    acc = [[p.accelerations[i] for i in index] for p in msg.points]
-    return pos, vel, acc
 
 
 def _duration(seconds):

@@ -6,7 +6,6 @@ path builds no rclpy message objects (docs/graph.md, "Serialization").
 """
 
 from solartrack_bag import wire
-from solartrack_ephemeris import trajectory
 
 JOINT_NAMES = ('azimuth_joint', 'elevation_joint')
 
@@ -78,18 +77,3 @@ class ClockWriter:
         """Return the serialized clock message. [ns]."""
         self._stamp(t_ns)
         return self.template.payload()
-
-
-def position_knots(msg):
-    """
-    Return the knots of a reference ``trajectory_msgs/JointTrajectory``'s positions.
-
-    The plant side needs only the pose (the start pose, the lockstep time origin): rates and
-    accelerations are taken as zero. Raises ValueError or IndexError on a malformed message.
-    """
-    pos = [[pt.positions[0], pt.positions[1]] for pt in msg.points]
-    zero = [[0.0, 0.0]] * len(pos)
-    return trajectory.knots_from_uniform_points(
-        msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-        [pt.time_from_start.sec * 1_000_000_000 + pt.time_from_start.nanosec
-         for pt in msg.points], pos, zero, zero)

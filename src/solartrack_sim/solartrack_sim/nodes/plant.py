@@ -32,7 +32,7 @@ from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics
 from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import Energy, WindSpeed
-from solartrack_node import diagnostics, qos, readiness
+from solartrack_node import diagnostics, qos, readiness, realtime
 from solartrack_node.params import declare, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
@@ -44,7 +44,6 @@ from solartrack_sim.nodes.messages import (
     CommandReader,
     EnergyWriter,
     JointStateWriter,
-    position_knots,
 )
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
@@ -80,6 +79,7 @@ PARAMS = [
     *readiness.params({'joint_states': (1, 'controller', '/joint_states'),
                        'ground_truth': (0, '', 'the ground truth'),
                        'energy': (0, '', 'the energy')}),
+    *realtime.PARAMS,
 ]
 
 
@@ -89,6 +89,7 @@ class PlantNode(Node):
     def __init__(self):
         super().__init__('plant')
         self.values = v = declare(self, PARAMS)
+        self.realtime_values = {spec.name: v[spec.name] for spec in realtime.PARAMS}
         offset = v['start_offset_rad']
         if len(offset) != 2 or not all(math.isfinite(x) and abs(x) <= math.pi for x in offset):
             raise ValueError(f'parameter start_offset_rad={offset!r}: must be two finite '
@@ -117,8 +118,9 @@ class PlantNode(Node):
         self.sub_cmd = self.create_subscription(
             Float64MultiArray, topics.EFFORT_COMMANDS, self.on_command,
             qos.LOOP if self.lockstep else qos.LATEST, raw=True)
-        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                 self.on_trajectory, qos.LATCHED)
+        # Raw CDR (trajectory.knots_from_message); dropped once stepping (try_start).
+        self.sub_ref = self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
+                                                self.on_trajectory, qos.LATCHED, raw=True)
         self.follower = trajectory.ReferenceFollower()
         self.gate = readiness.from_values(self, v, {'joint_states': self.pub_js,
                                                     'ground_truth': self.pub_truth,
@@ -153,12 +155,12 @@ class PlantNode(Node):
                                'waiting for the reference trajectory')
 
     # ------------------------------------------------------------------ start
-    def on_trajectory(self, msg):
+    def on_trajectory(self, data):
         """Keep the reference: it gives the start pose (and the start time in lockstep)."""
         try:
-            self.follower.set_knots(position_knots(msg))
+            self.follower.set_knots(trajectory.knots_from_message(data, derivatives=False))
             settle_memory()
-        except (ValueError, IndexError, TypeError) as error:
+        except ValueError as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
                                  diagnostics.ERROR)
 
@@ -199,6 +201,11 @@ class PlantNode(Node):
             q0 = (self.follower.out[0] + offset[0], self.follower.out[1] + offset[1])
         self.plant = PlantLoop(self.setup, q0, self.dt_s, v['seed'], k_start)
         self.start_timer.cancel()
+        # Stepping, the plant needs no reference: a new plan (the supervisor's) would cost
+        # its loop thread the message's conversion for nothing (docs/graph.md, "Reference
+        # changes").
+        self.destroy_subscription(self.sub_ref)
+        self.sub_ref = None
         self.get_logger().info(f'stepping from tick {k_start}, q0 = ({q0[0]:.6f}, '
                                f'{q0[1]:.6f}) rad')
         self.publish_state()

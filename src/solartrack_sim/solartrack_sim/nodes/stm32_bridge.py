@@ -40,7 +40,7 @@ from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics
 from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import Energy
-from solartrack_node import diagnostics, qos, readiness
+from solartrack_node import diagnostics, qos, readiness, realtime
 from solartrack_node.params import declare, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
@@ -54,7 +54,6 @@ from solartrack_sim.nodes.messages import (
     CommandReader,
     EnergyWriter,
     JointStateWriter,
-    position_knots,
 )
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -129,6 +128,7 @@ PARAMS = [
                        'energy': (0, '', 'the energy')}),
     Param('frame_log', '', 'Write every COMMAND sent and TELEMETRY accepted to this file.',
           read_only=True),
+    *realtime.PARAMS,
 ]
 
 _FAULT_KINDS = {p.ST_WATCHDOG: 'board_watchdog', p.ST_OVERCURRENT: 'board_overcurrent',
@@ -141,6 +141,7 @@ class Stm32BridgeNode(Node):
     def __init__(self):
         super().__init__('stm32_bridge')
         self.values = v = declare(self, PARAMS)
+        self.realtime_values = {spec.name: v[spec.name] for spec in realtime.PARAMS}
         for name in ('counts_per_rev', 'sign', 'zero_offset_counts', 'home_position_rad'):
             if len(v[name]) != 2:
                 raise ValueError(f'parameter {name}={list(v[name])!r}: give two values')
@@ -183,7 +184,7 @@ class Stm32BridgeNode(Node):
         self.gate.add_input(self.sub_cmd)
         self.waiting_for = ''
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                 self.on_trajectory, qos.LATCHED)
+                                 self.on_trajectory, qos.LATCHED, raw=True)
         self.create_service(Trigger, '~/clear_faults', self.on_clear_faults)
         self.create_service(Trigger, '~/home', self.on_home)
         self.follower = trajectory.ReferenceFollower()
@@ -251,12 +252,12 @@ class Stm32BridgeNode(Node):
         self.get_logger().info(f'bridge on {v["port"]} ({v["mode"]}), homing {v["homing"]}')
 
     # ------------------------------------------------------------------ the reference
-    def on_trajectory(self, msg):
+    def on_trajectory(self, data):
         """Keep the reference: the simulated board's start pose, the lockstep time origin."""
         try:
-            self.follower.set_knots(position_knots(msg))
+            self.follower.set_knots(trajectory.knots_from_message(data, derivatives=False))
             settle_memory()
-        except (ValueError, IndexError, TypeError) as error:
+        except ValueError as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
                                  diagnostics.ERROR)
 

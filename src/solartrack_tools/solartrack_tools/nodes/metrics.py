@@ -83,7 +83,7 @@ class MetricsNode(Node):
         self.pub_settled = self.create_publisher(TrackingMetrics, topics.METRICS_SETTLED,
                                                  qos.STATUS)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                 self.on_trajectory, qos.LATCHED)
+                                 self.on_trajectory, qos.LATCHED, raw=True)
         self.gate = readiness.from_values(self, v, {'metrics': self.pub})
         self.waiting_for = ''
         self.subscribed = False
@@ -100,20 +100,12 @@ class MetricsNode(Node):
                                f'join {v["join"]}, settled from {v["settle_s"]:g} s; waiting '
                                'for the reference trajectory')
 
-    def on_trajectory(self, msg):
+    def on_trajectory(self, data):
         """Take the reference the controller follows (the window's start is its stamp)."""
         try:
-            index = [list(msg.joint_names).index(j) for j in trajectory.JOINT_NAMES]
-            knots = trajectory.knots_from_uniform_points(
-                msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-                [p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec
-                 for p in msg.points],
-                [[p.positions[i] for i in index] for p in msg.points],
-                [[p.velocities[i] for i in index] for p in msg.points],
-                [[p.accelerations[i] for i in index] for p in msg.points])
-            self.live.set_knots(knots)
+            self.live.set_knots(trajectory.knots_from_message(data))
             settle_memory()
-        except (ValueError, IndexError, TypeError) as error:
+        except ValueError as error:
             self.problems.report('bad_trajectory', f'reference trajectory refused: {error}',
                                  diagnostics.ERROR)
 
