@@ -107,8 +107,8 @@ def test_granted_for_real_where_permitted():
 @pytest.mark.skipif(shutil.which('setpriv') is None or os.geteuid() != 0,
                     reason='needs setpriv and root to run the probe as an unprivileged user')
 def test_refused_for_real_as_an_unprivileged_user():
-    probe = PROBE.replace("'realtime.lock_memory': True, ", '').replace(", 'realtime.cpu': 0",
-                                                                          '')
+    probe = PROBE.replace("'realtime.lock_memory': True, ", '')
+    probe = probe.replace(", 'realtime.cpu': 0", '')
     result = subprocess.run(['setpriv', '--reuid=65534', '--regid=65534', '--clear-groups',
                              '--inh-caps=-all', '--bounding-set=-all', sys.executable, '-c',
                              probe], capture_output=True, text=True, timeout=60,
