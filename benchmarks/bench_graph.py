@@ -188,13 +188,26 @@ def startup(tmp):
               f'{_first_tick_s(s):4.1f} s (target 1.5 s)')
 
 
-def _counts(summary, seconds):
+def _losses(summary, seconds):
+    """
+    Return what the recorder and the metrics node lost of a realtime run's window.
+
+    The plant stamps each state with its tick and ends with the window's last tick, so the
+    window's stamps are known: a missing one in the bag is a state the recorder lost (the
+    metrics node, which takes the same states, had them all when its count is full). The
+    controller publishes a ControllerState, stamped with the state it answers, with every
+    command it sends: their count per window tick is what the recorder has of the
+    controller's outputs, which includes the ticks the controller itself skipped (a late
+    measurement is replaced by a newer one: "plant ticks without a command").
+    """
     from solartrack_bag.reader import read_bag
-    plant = diag(summary, 'plant', 'plant')
-    ticks = plant.get('tick', math.nan)
-    bag = read_bag(summary['record_dir'], ['/joint_states', '/effort_controller/commands'])
-    return (ticks, len(bag['/joint_states']), len(bag['/effort_controller/commands']),
-            summary.get('samples', 0))
+    topics = ('/joint_states', '/solartrack/controller_state')
+    bag = read_bag(summary['record_dir'], list(topics))
+    n = round(seconds * 1000)
+    states = np.unique(bag['/joint_states'].stamp_ns)
+    first = states[-1] - (n - 1) * 1_000_000
+    in_window = [np.count_nonzero(np.unique(bag[t].stamp_ns) >= first) for t in topics]
+    return 1.0 - in_window[0] / n, in_window[1] / n, 1.0 - summary.get('samples', 0) / n
 
 
 RT_PARAMS = ('plant.realtime.priority=50', 'plant.realtime.lock_memory=true',
@@ -213,8 +226,8 @@ def scheduling(tmp, seconds):
         return
     print(f'\n5. real-time scheduling, realtime 1 kHz AADRC, {seconds:g} s each, recording '
           '(the plant and the controller at SCHED_FIFO 50, memory locked, CPUs 0 and 1)')
-    print('   options   misses  period err p99   max     cmd latency p99  plant ticks '
-          'without cmd  bag states  bag cmds  metrics samples')
+    print('   options  misses  period error p99    max  command latency p99  plant ticks '
+          'without a command | bag: states lost  controller states per tick | metrics: samples lost')
     rows = {}
     for domain, (name, params) in enumerate((('off', ()), ('on', RT_PARAMS),
                                              ('off', ()), ('on', RT_PARAMS)), 54):
@@ -225,13 +238,13 @@ def scheduling(tmp, seconds):
         s = up(domain, tmp, *args, record=True, tag=name)
         t = diag(s, 'controller', 'timing')
         plant = diag(s, 'plant', 'plant')
-        ticks, states, cmds, samples = _counts(s, seconds)
+        lost_states, lost_cmds, lost_samples = _losses(s, seconds)
         rows.setdefault(name, []).append(t['period_error_p99_s'])
-        print(f'   {name:8s} {t["deadline_misses"] / t["ticks"]:6.1%}  '
-              f'{t["period_error_p99_s"] * 1e6:8.0f} us {t["period_error_max_s"] * 1e6:7.0f} us'
-              f'  {plant["command latency p99 s"] * 1e6:9.0f} us  '
-              f'{plant["ticks without a new command"] / ticks:12.1%}  '
-              f'{states / ticks:10.1%} {cmds / ticks:9.1%}  {samples / ticks:10.1%}')
+        print(f'   {name:7s} {t["deadline_misses"] / t["ticks"]:6.1%}  '
+              f'{t["period_error_p99_s"] * 1e6:12.0f} us {t["period_error_max_s"] * 1e6:6.0f} us'
+              f'  {plant["command latency p99 s"] * 1e6:15.0f} us  '
+              f'{plant["ticks without a new command"] / (seconds * 1000):22.1%} | '
+              f'{lost_states:16.2%} {lost_cmds:26.1%} | {lost_samples:20.2%}')
     on, off = np.median(rows['on']), np.median(rows['off'])
     print(f'   p99 period error with / without: {on / off:.2f}x (medians of two runs each)')
 
