@@ -105,8 +105,11 @@ def test_start_offset_topics_and_remap(spawn, ros_env, tmp_path, bag):
 
 
 def test_pause_play_next_resume_through_the_services(spawn, ros_env, tmp_path, bag):
+    # After the pause, 0.6 s before the first count: a message published just before it that
+    # DDS repairs arrives within a few of the writers' 0.1 s heartbeats (solartrack_node.dds;
+    # with 0.2 s, two such messages arrived after the count).
     steps = ('wait:1.0,call:is_paused,count,call:play_next,call:play_next,call:play_next,'
-             'wait:0.5,count,call:resume,wait:0.3,call:pause,wait:0.2,count,wait:0.5,count,'
+             'wait:0.5,count,call:resume,wait:0.3,call:pause,wait:0.6,count,wait:0.5,count,'
              'call:is_paused,call:toggle_paused')
     got, _ = _play(spawn, ros_env, tmp_path, bag, '--start-paused', '--topics', '/joint_states',
                    probe_args=('--topic', JS, '--steps', steps, '--count', str(N),

@@ -1,5 +1,5 @@
 """
-The Fast DDS participant profile of the graph's processes: announcements every 0.5 s.
+The Fast DDS profile of the graph's processes: announcements every 0.5 s, heartbeats every 0.1 s.
 
 Fast DDS announces a participant every 3 s by default, so a node that joins late can wait
 about 3 s to discover its peers (shared/ROS2-NOTES.md: a 0.5 s ``leaseAnnouncement`` cuts it
@@ -7,7 +7,14 @@ to under 0.7 s). Measured with ``solartrack up`` (5 s lockstep run): without the
 controller received the latched reference trajectory 2.2-2.9 s after it subscribed, with it
 0.05 s.
 
-Only the announcement period changes. The discovery range stays what
+A reliable writer learns that its readers have a sample from their acknowledgements, which
+they send when the writer's heartbeat asks; Fast DDS's default heartbeat period is 3 s. A
+node that finishes waits for its last messages to be acknowledged (``wait_for_all_acked``):
+measured, the lockstep plant of a 2 s run logged "finished" 2.1 s after the metrics node had
+all its samples, and with a 0.1 s heartbeat 0.09 s after. So every writer's heartbeat period
+is 0.1 s (the default data_writer profile below).
+
+Only these two periods change. The discovery range stays what
 ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says (loopback here): rmw_fastrtps applies it on top of the
 profile. Every solartrack process takes it just before ``rclpy.init`` (solartrack_node.spin,
 the container, the monitor of ``solartrack up``; :func:`use_in_process`), so nodes started by
@@ -39,6 +46,14 @@ PROFILE_XML = """<?xml version="1.0" encoding="UTF-8"?>
         </builtin>
       </rtps>
     </participant>
+    <data_writer profile_name="solartrack_data_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>
 """

@@ -85,6 +85,15 @@ class ControllerNode(Node):
         self.params = COMMON + self.gain_params
         self.values = declare(self, self.params)
         self.realtime_values = {spec.name: self.values[spec.name] for spec in realtime.PARAMS}
+        # The outputs first: their discovery (and the gate's grace) runs while the
+        # configuration is built and the kernels warmed (0.6 s for the AADRC).
+        self.pub_cmd = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS, qos.LOOP)
+        self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE,
+                                               qos.LOOP)
+        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
+                                 self.on_trajectory, qos.LATCHED, raw=True)
+        self.gate = readiness.from_values(self, self.values, {'commands': self.pub_cmd,
+                                                              'controller_state': self.pub_state})
         config = build_dataclass(self.spec.config_class, self.defaults, self.values, algorithm)
         self.loop = ControlLoop(config, self._limits(self.values),
                                 int(self.values['stale_after_s'] * 1e9),
@@ -99,13 +108,6 @@ class ControllerNode(Node):
         rows, cols = self._layout_sizes(config)
         self.states = StateWriter(algorithm, rows, cols)
         self.warm_up(config)
-        self.pub_cmd = self.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS, qos.LOOP)
-        self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE,
-                                               qos.LOOP)
-        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY,
-                                 self.on_trajectory, qos.LATCHED, raw=True)
-        self.gate = readiness.from_values(self, self.values, {'commands': self.pub_cmd,
-                                                              'controller_state': self.pub_state})
         self.waiting_for = ''
         self.sub_meas = None
         self.delayed = 0
