@@ -13,9 +13,10 @@ all read only):
 - ``realtime.cpu`` (int, -1 = any): pin the loop thread to this CPU.
 
 solartrack_node.spin applies them in the loop thread after the node is made, before its first
-spin. Only that thread changes: the DDS threads that rmw_fastrtps made when the node was
-created keep the normal scheduler (as the ROS 2 real-time guide advises), and threads made
-later inherit the loop thread's policy. A setting the process is not permitted (no
+spin (a container: the highest priority and CPU any of its nodes asks). Only that thread
+changes: the DDS threads that rmw_fastrtps made when the node was created keep the normal
+scheduler (as the ROS 2 real-time guide advises), and threads made later inherit the loop
+thread's policy. A setting the process is not permitted (no
 CAP_SYS_NICE and ``ulimit -r`` 0, a locked-memory limit too small, a CPU outside the process's
 affinity) is refused: the node stops before its first spin with one line that names the
 parameter, its value and the reason (exit status 2, as for any bad parameter). A loop that

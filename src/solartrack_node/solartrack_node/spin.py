@@ -180,8 +180,8 @@ def apply_realtime(nodes):
     Apply the nodes' real-time options (solartrack_node.realtime) to this thread and process.
 
     Call in the thread that spins the nodes, before the first spin. A node with options has
-    a ``realtime_values`` mapping (its ``realtime.*`` parameters); the strictest of several
-    (a container) is taken per option.
+    a ``realtime_values`` mapping (its ``realtime.*`` parameters). Several nodes (a container,
+    one loop thread) lock memory if any asks, and take the highest priority and CPU asked.
 
     Raises
     ------

@@ -232,6 +232,9 @@ class Stm32BridgeNode(Node):
         self.encoder_fault = False
         self.encoder_suspect_since = None
         self.pending = {}                        # seq -> send time (latency)
+        # The executor sends commands, the serial thread takes their echoes: one lock (a
+        # realtime run through QEMU raised 'dictionary changed size during iteration').
+        self.pending_lock = threading.Lock()
         self.latency = TickStats(int(v['period_us'] * 1000))
         self.counters = dict.fromkeys(
             ('telemetry', 'published', 'repeated', 'commands', 'safe_commands',
@@ -482,7 +485,8 @@ class Stm32BridgeNode(Node):
                 if self.frame_log is not None:
                     self.frame_log.write(f'rx {tel.t_us} {tel.counts0} {tel.counts1} '
                                          f'{tel.status}\n')
-        sent = self.pending.pop(tel.last_cmd_seq, None)
+        with self.pending_lock:
+            sent = self.pending.pop(tel.last_cmd_seq, None)
         if sent is not None:
             self.latency.record(None, 0, now - sent)
         self.check_status(tel.status)
@@ -689,9 +693,10 @@ class Stm32BridgeNode(Node):
             seq = (self.seq - 1) % p.SEQ_MOD
             ok = self.write(data)
         if ok:
-            self.pending[seq] = time.monotonic_ns()
-            if len(self.pending) > 1000:
-                self.pending.pop(next(iter(self.pending)))
+            with self.pending_lock:
+                self.pending[seq] = time.monotonic_ns()
+                if len(self.pending) > 1000:
+                    self.pending.pop(next(iter(self.pending)))
             if self.frame_log is not None:
                 with self.log_lock:
                     if self.frame_log is not None:
