@@ -16,6 +16,11 @@ own:
 Each area may override ``ros_domain_range`` in its own conftest.py to use the ids assigned to
 it. The default range, 11-40, belongs to test/infra and test/graph (10 is the
 default ROS_DOMAIN_ID that scripts/run_tests.sh and .ci/run export for anything else).
+
+Property tests (hypothesis) run under the ``solartrack`` profile: derandomized, so every run of
+the suite draws the same examples and a failure is reproduced by running it again, never by
+luck. ``pytest --hypothesis-profile=explore`` draws fresh random examples to search for new
+failures; a failure found that way becomes an ``@example`` in its test.
 """
 
 import fcntl
@@ -24,11 +29,18 @@ import os
 import sys
 import tempfile
 
+from hypothesis import HealthCheck, settings
 import pytest
 
 # The Fast DDS participant profile every solartrack process takes (solartrack_node.dds); the
 # fixtures write it once per session and give it explicitly.
 from solartrack_node.dds import PROFILE_XML as FASTDDS_PROFILE
+
+settings.register_profile('solartrack', derandomize=True, deadline=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile('explore', deadline=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile('solartrack')
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_DOMAIN_RANGE = range(11, 41)

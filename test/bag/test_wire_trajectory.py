@@ -17,12 +17,14 @@ rclpy_serialization = pytest.importorskip('rclpy.serialization')
 trajectory_msgs = pytest.importorskip('trajectory_msgs.msg')
 builtin = pytest.importorskip('builtin_interfaces.msg')
 
-settings.register_profile('solartrack_wire', max_examples=150, deadline=None)
-settings.load_profile('solartrack_wire')
+# The suite's profile (test/conftest.py) is derandomized; this module's examples per test.
+EXAMPLES = settings(max_examples=150)
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
-# ROS strings are C strings: no NUL inside.
-names = st.text(st.characters(blacklist_characters='\x00'), max_size=12)
+# ROS strings are UTF-8 C strings: no NUL inside, and no lone surrogates (rclpy cannot encode
+# them; the CI run of 4d625ce drew frame_id='\ud800').
+names = st.text(st.characters(blacklist_categories=('Cs',), blacklist_characters='\x00'),
+                max_size=12)
 
 
 @st.composite
@@ -54,6 +56,7 @@ def _same_widths(points, field):
     return len({len(getattr(p, field)) for p in points}) <= 1
 
 
+@EXAMPLES
 @given(trajectories())
 def test_decoded_as_rclpy_serialized_it(msg):
     data = rclpy_serialization.serialize_message(msg)
@@ -75,6 +78,7 @@ def test_decoded_as_rclpy_serialized_it(msg):
             np.testing.assert_array_equal(got, expected.reshape(len(msg.points), -1))
 
 
+@EXAMPLES
 @given(trajectories(), st.data())
 def test_a_cut_or_corrupted_message_raises_cdr_error_only(msg, data):
     raw = bytearray(rclpy_serialization.serialize_message(msg))

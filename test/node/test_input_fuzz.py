@@ -21,8 +21,8 @@ from solartrack_ephemeris import trajectory
 from solartrack_ephemeris.errors import InputError
 from solartrack_sim.loop import validate_command
 
-settings.register_profile('solartrack_inputs', max_examples=200, deadline=None)
-settings.load_profile('solartrack_inputs')
+# The suite's profile (test/conftest.py) is derandomized; this module's examples per test.
+EXAMPLES = settings(max_examples=200)
 
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)
 STAMPS = st.one_of(st.integers(-2 ** 63, 2 ** 63 - 1),
@@ -43,6 +43,7 @@ def trajectories(draw):
     return draw(STAMPS), times, arrays
 
 
+@EXAMPLES
 @given(trajectories(), st.lists(st.floats(-1e3, 1e3), min_size=1, max_size=5))
 def test_a_trajectory_is_refused_by_name_or_evaluates_finite_and_bounded(received, at):
     t0_ns, times, (pos, vel, acc) = received
@@ -65,6 +66,7 @@ def test_a_trajectory_is_refused_by_name_or_evaluates_finite_and_bounded(receive
             assert np.all(np.abs(out[:2]) < 10 * trajectory.MAX_POSITION_RAD)
 
 
+@EXAMPLES
 @given(st.lists(ANY_FLOAT, max_size=4))
 def test_a_command_is_taken_finite_or_replaced_by_the_safe_one(values):
     u1, u2, problem = validate_command(values)
@@ -80,6 +82,7 @@ def _joint_state(sec, nsec, names, positions):
         'position': positions}).payload()
 
 
+@EXAMPLES
 @given(st.binary(max_size=200))
 def test_joint_state_bytes_decode_or_raise_cdr_error(data):
     reader = MeasurementReader()
@@ -91,6 +94,7 @@ def test_joint_state_bytes_decode_or_raise_cdr_error(data):
     assert problem is None or isinstance(problem, str)
 
 
+@EXAMPLES
 @given(st.integers(-2 ** 31, 2 ** 31 - 1), st.integers(0, 2 ** 32 - 1),
        st.lists(st.sampled_from(['azimuth_joint', 'elevation_joint', 'x', '']), max_size=3),
        st.lists(ANY_FLOAT, max_size=3))

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from solartrack_sim import protocol as p
 
-settings.register_profile('solartrack', max_examples=300, deadline=None)
-settings.load_profile('solartrack')
+# The suite's profile (test/conftest.py) is derandomized; this module's examples per test.
+EXAMPLES = settings(max_examples=300)
 
 u16 = st.integers(0, 0xFFFF)
 i16 = st.integers(-0x8000, 0x7FFF)
@@ -51,6 +51,7 @@ def check_accepted(frames, wire):
         assert isinstance(frame.message, cls)
 
 
+@EXAMPLES
 @given(MESSAGES, u16)
 def test_every_valid_frame_round_trips(message, seq):
     wire = p.encode(message, seq)
@@ -59,6 +60,7 @@ def test_every_valid_frame_round_trips(message, seq):
     assert frames == [p.Frame(p._TYPE_OF[type(message)][0], seq, message)]
 
 
+@EXAMPLES
 @given(st.binary(max_size=2000))
 def test_random_bytes_never_crash_and_never_yield_a_bad_frame(data):
     decoder = p.Decoder(accept=None)
@@ -67,6 +69,7 @@ def test_random_bytes_never_crash_and_never_yield_a_bad_frame(data):
     assert decoder.frames == len(frames)
 
 
+@EXAMPLES
 @given(st.lists(MESSAGES, min_size=1, max_size=8), u16, st.binary(max_size=300),
        st.data())
 def test_resynchronises_after_garbage(messages, seq, garbage, data):
@@ -82,6 +85,7 @@ def test_resynchronises_after_garbage(messages, seq, garbage, data):
     assert [f.message for f in frames[-len(messages):]] == messages
 
 
+@EXAMPLES
 @given(st.lists(MESSAGES, min_size=1, max_size=6), st.data())
 def test_corrupted_frames_are_dropped_not_misread(messages, data):
     """Flip, delete or insert bytes: whatever is accepted has a valid CRC and the rest survive."""
@@ -112,6 +116,7 @@ def test_corrupted_frames_are_dropped_not_misread(messages, data):
         assert message in got
 
 
+@EXAMPLES
 @given(st.binary(min_size=1, max_size=64), u16)
 def test_a_crc_error_anywhere_is_caught(body, seq):
     """Every single-bit error in a payload is detected (CRC-16 detects all of them)."""

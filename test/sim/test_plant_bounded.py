@@ -28,8 +28,8 @@ import numpy as np
 from solartrack_sim import cases
 from solartrack_sim import plant as sp
 
-settings.register_profile('solartrack_plant', max_examples=60, deadline=None)
-settings.load_profile('solartrack_plant')
+# The suite's profile (test/conftest.py) is derandomized; this module's examples per test.
+EXAMPLES = settings(max_examples=60)
 
 DT_S = 1e-3
 STEPS = 3000
@@ -59,6 +59,7 @@ def runs(draw):
     return index, x0, segments, eta
 
 
+@EXAMPLES
 @given(runs())
 def test_bounded_torque_gives_finite_bounded_states_and_no_energy_from_nowhere(run):
     index, x0, segments, eta = run
@@ -159,6 +160,7 @@ def driven_runs(draw):
     return case, x0, segments
 
 
+@EXAMPLES
 @given(driven_runs())
 def test_any_command_through_the_drive_gives_finite_bounded_states(run):
     # The engine's and the plant node's path (solartrack_sim.tick): command -> actuator ->

@@ -15,8 +15,8 @@ from solartrack_ephemeris import shaping
 from solartrack_tools import supervisor as sv
 from sup_harness import synthetic_sun
 
-settings.register_profile('solartrack_requests', max_examples=150, deadline=None)
-settings.load_profile('solartrack_requests')
+# The suite's profile (test/conftest.py) is derandomized; this module's examples per test.
+EXAMPLES = settings(max_examples=150)
 
 SUN = synthetic_sun()
 CONFIG = sv.SupervisorConfig(tick_s=0.1, night_stow=False)
@@ -30,6 +30,7 @@ REQUESTS = st.one_of(
     st.tuples(st.just('reset')))
 
 
+@EXAMPLES
 @given(st.lists(st.tuples(REQUESTS, st.floats(0.0, 50.0), st.tuples(ANY, ANY)),
                 min_size=1, max_size=6))
 def test_any_request_sequence_gets_replies_and_finite_plans(sequence):
