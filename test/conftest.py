@@ -36,6 +36,21 @@ import pytest
 # fixtures write it once per session and give it explicitly.
 from solartrack_node.dds import PROFILE_XML as FASTDDS_PROFILE
 
+
+def _load_skip_policy():
+    """Import test/skip_policy.py by path (the suite runs with --import-mode=importlib)."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'skip_policy.py')
+    spec = importlib.util.spec_from_file_location('solartrack_skip_policy', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def pytest_configure(config):
+    """Register the skip policy: every skip reason listed, unlisted ones fail a strict run."""
+    config.pluginmanager.register(_load_skip_policy().SkipPolicy(), 'solartrack_skip_policy')
+
+
 settings.register_profile('solartrack', derandomize=True, deadline=None, print_blob=True,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile('explore', deadline=None, print_blob=True,

@@ -3,7 +3,8 @@ What a ROS user types works: ``ros2 run``, ``ros2 launch``, ``ros2 param``, ``ro
 
 Issue 7, "What must hold" 6, with ROS 2 Jazzy's own command line (a real install's ``ros2`` on
 PATH, else ../shared/ros2-cli installed over the venv; skipped with the reason when neither
-exists). The daemon that graph verbs start is stopped at the end of each test.
+exists, and failed instead with ``SOLARTRACK_REQUIRE_ROS2_CLI=1``, as .ci/run sets it). The
+daemon that graph verbs start is stopped at the end of each test.
 """
 
 import os
@@ -36,6 +37,8 @@ def ros2():
     spec.loader.exec_module(module)
     path, reason = module.find_ros2()
     if path is None:
+        if os.environ.get('SOLARTRACK_REQUIRE_ROS2_CLI') == '1':
+            pytest.fail(f'SOLARTRACK_REQUIRE_ROS2_CLI=1 and {reason}')
         pytest.skip(reason)
     return path, module.environment
 
