@@ -2,7 +2,7 @@
 The test_bed case's whole day through the virtual board in lockstep (issue 17, target 5).
 
 Runs the day (default 08:00-20:00) twice: through the virtual board, one period at a time
-(solartrack_tools.board_run: the board's plant and watchdog, every TELEMETRY and COMMAND frame
+(solartrack_engine.board_run: the board's plant and watchdog, every TELEMETRY and COMMAND frame
 encoded and decoded, the bridge's count and duty conversions, the controller kernel), and
 through the offline engine. Prints both rows side by side (true error from ground truth, the
 settled block after --settle seconds) and the board's speed. The paper's hardware claim is a
@@ -18,7 +18,7 @@ import math
 import sys
 import time
 
-from solartrack_tools import board_run, engine
+from solartrack_engine import board_run, engine
 
 PAPER_BAND_DEG = 0.5
 

@@ -20,7 +20,7 @@ def main(argv=None):
     parser.add_argument('--controllers', default='aadrc,assc,ladrc,pid')
     args = parser.parse_args(argv)
 
-    from solartrack_tools import engine as E
+    from solartrack_engine import engine as E
 
     start_h = 8.0 if args.full_day else 12.0
     end_h = 20.0 if args.full_day else start_h + args.minutes / 60.0

@@ -250,7 +250,7 @@ def scheduling(tmp, seconds):
 
 
 def equivalence(tmp):
-    from solartrack_tools import engine as E
+    from solartrack_engine import engine as E
     print('\n4. lockstep graph against the engine, 60 s from 12:00 (composed layout)')
     for i, (controller, case) in enumerate(
             (c, k) for c in ('aadrc', 'assc', 'ladrc', 'pid')

@@ -20,7 +20,9 @@ import statistics
 import time
 import tty
 
-from solartrack_sim import board, cases, protocol as p
+from solartrack_sim.link import board
+from solartrack_sim import cases
+from solartrack_sim.link import protocol as p
 
 
 def per_call_us(fn, n):

@@ -8,7 +8,7 @@ bumpless from the measurement): the time until the true error is inside 0.5 deg 
 overshoot past the reference as a fraction of the initial error, how long the torque saturates,
 the farthest the mount went, and the largest error after 3 s. The worst over the starts is one
 row per controller and case; ``--all`` prints every run. Errors are true (ground truth minus
-reference), from solartrack_tools.recovery. The targets of test/tools/test_recovery.py: the
+reference), from solartrack_engine.recovery. The targets of test/tools/test_recovery.py: the
 service preset inside the band within 2 s on the reference and 3 s from an offset, overshoot
 <= 20 %, saturation <= 1 s.
 
@@ -20,8 +20,8 @@ import math
 import sys
 import time
 
-from solartrack_tools import recovery
-from solartrack_tools.errors import EngineError
+from solartrack_cli.errors import EngineError
+from solartrack_engine import recovery
 
 CONTROLLERS = ('aadrc', 'aadrc:service', 'assc', 'ladrc', 'pid')
 OFFSETS = [(0, 0.0)] + [(axis, o) for axis in (0, 1) for o in (0.05, -0.05, 0.3, -0.3, 1.0,

@@ -4,7 +4,7 @@ Benchmark solartrack sweep: throughput with 1 and 2 local workers, overhead, mem
 Run ``python benchmarks/bench_sweep.py`` (default: 8 points of a 20 min window, the four
 controllers x two days, disturbed case). Prints:
 
-- the bare engine: every point run in this process (solartrack_tools.sweep.point.run_point,
+- the bare engine: every point run in this process (solartrack_studies.point.run_point,
   the same call a task makes), after a warm-up, summed;
 - per worker count: the sweep layer's wall time for the same points on a fresh LocalCluster
   (every worker warmed by one tiny run first, so the first import and numba cache load are
@@ -25,7 +25,7 @@ import time
 
 
 def _study(minutes, days):
-    from solartrack_tools.sweep import spec
+    from solartrack_studies import spec
 
     end_min = 12 * 60 + minutes
     return spec.parse({
@@ -35,8 +35,8 @@ def _study(minutes, days):
 
 
 def _warm(client):
-    from solartrack_tools.sweep import spec
-    from solartrack_tools.sweep.execute import run_task
+    from solartrack_studies import spec
+    from solartrack_studies.execute import run_task
 
     tiny = spec.parse({'base': {'start': '12:00', 'end': '12:00.05'},
                        'grid': {'controller': ['aadrc', 'ladrc', 'pid']}}).points
@@ -55,9 +55,9 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     from distributed import Client, LocalCluster
-    from solartrack_tools.sweep import store
-    from solartrack_tools.sweep.execute import execute
-    from solartrack_tools.sweep.point import run_point
+    from solartrack_studies import store
+    from solartrack_studies.execute import execute
+    from solartrack_studies.point import run_point
 
     study = _study(args.minutes, [int(d) for d in args.days.split(',')])
     n = len(study.points)

@@ -4,7 +4,7 @@ Write the protocol's test vectors: docs/protocol_vectors.json, docs/protocol.md'
 
 This script is a second, deliberately plain implementation of docs/protocol.md's framing (a
 bitwise CRC loop, a hand-written COBS encoder, ``struct`` layouts written out here): the
-project's codec (``solartrack_sim.protocol``, which uses the ``cobs`` package and
+project's codec (``solartrack_sim.link.protocol``, which uses the ``cobs`` package and
 ``binascii.crc_hqx``) and the firmware's C codec are tested against its output, never against
 their own. The watchdog scenarios' expected states are written by hand from section 3 of the
 protocol, not computed.

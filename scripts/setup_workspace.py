@@ -17,7 +17,7 @@ succeeded:
    ``ros2 run`` lookup (``<prefix>/lib/<package>/<exe>`` under AMENT_PREFIX_PATH) finds them,
    and a ``.pth`` file that sets AMENT_PREFIX_PATH to the venv when it is unset;
 7. check: the messages import in the venv with nothing else set, ``solartrack --version`` runs;
-8. kernels: ``python -m solartrack_tools.warm`` compiles every numba kernel into numba's
+8. kernels: ``python -m solartrack_engine.warm`` compiles every numba kernel into numba's
    on-disk cache (about a minute the first time), so neither a node nor a run compiles at
    start; redone when a Python source in src/ changed.
 
@@ -442,7 +442,7 @@ class Setup:
                     stale += 1
         if stale:
             self.log(f'dropped {stale} stale numba cache files')
-        result = subprocess.run([self.venv_python, '-m', 'solartrack_tools.warm'],
+        result = subprocess.run([self.venv_python, '-m', 'solartrack_engine.warm'],
                                 capture_output=True, text=True, check=False)
         if result.returncode != 0:
             raise SetupError(f'warming the kernels failed: {result.stderr.strip()[-2000:]}')

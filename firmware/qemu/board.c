@@ -3,7 +3,7 @@
  * application, protocol and watchdog with the encoders, PWM, current loop and ADC replaced
  * by the plant model (src/plant_model.c with the constants of src/sim_params.h): duties drive
  * the voltage-mode actuator, currents (COMMAND with CURRENT) an ideal current loop within the
- * supply voltage, as solartrack_sim.board does. INFO variant 1, status SIMULATED; SIM_TRUTH
+ * supply voltage, as solartrack_sim.link.board does. INFO variant 1, status SIMULATED; SIM_TRUTH
  * after every TELEMETRY; SIM_RESET accepted while disabled.
  *
  * What QEMU 7.2 models and what it does not (checked on this machine):
@@ -161,7 +161,7 @@ static void sample(app_sample_t *s)
 }
 
 /*
- * The virtual board's --clock lockstep (solartrack_sim/virtual_board.py): TELEMETRY, wait for
+ * The virtual board's --clock lockstep (solartrack_sim/link/virtual_board.py): TELEMETRY, wait for
  * the COMMAND that answers it (up to LOCKSTEP_TIMEOUT_MS of wall time once commands flow: a
  * host that stalls longer is treated as gone, and the watchdog trips 5 ms of board time on;
  * before the first one as long as it takes, repeating the TELEMETRY every

@@ -370,7 +370,7 @@ int sim_encoder(const double *p, const double *q_true_rad, const double *noise, 
 
 int sim_substeps(const double *plant_p, double dt_s)
 {
-    /* solartrack_sim.board.VirtualBoard: max(1, ceil(dt / (0.5 max_dt))) with max_dt the
+    /* solartrack_sim.link.board.VirtualBoard: max(1, ceil(dt / (0.5 max_dt))) with max_dt the
      * RK4 bound 2.785 / rate_max (|lambda h| <= 1.39), the same count as the virtual board. */
     double rate = plant_p[SIM_P_RATE_MAX];
     if (!(rate > 0.0) || !(dt_s > 0.0)) {
@@ -491,7 +491,7 @@ static double joint_torque_per_amp(const double *act_p)
 double sim_duty_to_torque(const double *act_p, int16_t duty)
 {
     /* u = d x stall torque, stall = N eta Kt V_s / R (ActuatorConfig.stall_torque_nm), as
-     * solartrack_sim.board.VirtualBoard scales it. */
+     * solartrack_sim.link.board.VirtualBoard scales it. */
     double stall = joint_torque_per_amp(act_p) * act_p[SIM_A_VS] / act_p[SIM_A_R];
     return (double)duty * (stall / 10000.0);
 }

@@ -112,7 +112,7 @@ double sim_stiffness_bound(const double *p, double q2, double v1, double v2, dou
                            double f2, double e1, double e2);
 
 typedef struct {
-    /* The two drives (docs/protocol.md, "Two drive modes"), as solartrack_sim.board has them:
+    /* The two drives (docs/protocol.md, "Two drive modes"), as solartrack_sim.link.board has them:
      * duties through the voltage-mode actuator into the plant with the back-EMF damping, or
      * currents through the actuator's torque mode (an ideal current loop within the supply
      * voltage) into the plant without it. */

@@ -152,7 +152,7 @@ void wd_tick(wd_state_t *s, uint32_t t_us, const wd_inputs_t *in)
         }
     }
     /* "The same happens with OVERCURRENT ... and with DRIVER_FAULT": the same condition,
-     * checked while ENABLED (as solartrack_sim.board.Watchdog does); a disabled board's
+     * checked while ENABLED (as solartrack_sim.link.board.Watchdog does); a disabled board's
      * bridges brake and carry no drive current. */
     if ((s->status & PROTO_ST_ENABLED) != 0u && s->config.current_limit_ma != 0u) {
         int32_t lim = (int32_t)s->config.current_limit_ma;

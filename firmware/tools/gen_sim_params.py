@@ -5,7 +5,7 @@ Write firmware/src/sim_params.h, the QEMU build's plant constants, from the Pyth
 One source of truth: the constants are the packed parameter arrays of
 ``solartrack_sim.cases.plant_setup(case, 'encoder', drive='voltage')`` (the plant with the
 back-EMF damping ``actuator.with_back_emf`` adds, the test bed's voltage-mode actuator, the
-encoders) and, for COMMANDs with CURRENT, the pair solartrack_sim.board drives then (the
+encoders) and, for COMMANDs with CURRENT, the pair solartrack_sim.link.board drives then (the
 actuator in torque mode, the plant without the damping), written as C99 hexadecimal
 floating constants so that the C plant sees exactly the doubles Python packs. The header is
 committed; ``--check`` (run by the tests) fails when it no longer matches the configuration.
@@ -16,7 +16,7 @@ The default case is 'test_bed': PlantConfig.test_bed() behind ActuatorConfig.tes
 RK4 step per control period (its bound is 8.3 ms), without the case's wind (the board has no
 gust stream). The paper's plant, PlantConfig.paper(), behind the voltage-mode drive has no
 rotor inertia: the back-EMF gives the azimuth axis a 16 us time constant, RK4 needs 46 steps
-per millisecond (solartrack_sim.board does so), and in QEMU, whose Cortex-M4 does double
+per millisecond (solartrack_sim.link.board does so), and in QEMU, whose Cortex-M4 does double
 arithmetic in software, that image runs at a fifth of real time (measured: 741 periods in
 3.9 s), which no 1 kHz link can use.
 
@@ -68,7 +68,7 @@ def render(case=CASE):
     from solartrack_sim import actuator, cases, encoder, plant
     setup = cases.plant_setup(case, 'encoder', drive='voltage')
     arrays = dict(setup.arrays)
-    # The current loop's drive, as solartrack_sim.board.VirtualBoard builds it: the actuator in
+    # The current loop's drive, as solartrack_sim.link.board.VirtualBoard builds it: the actuator in
     # torque mode (an ideal current source within the supply voltage) and the plant without
     # the back-EMF damping.
     arrays['act_cur_p'] = dataclasses.replace(setup.actuator_config, mode='torque').params()

@@ -1,7 +1,8 @@
 """
 Install solartrack_bringup, an ament_python package of the solartrack workspace.
 
-It holds the launch and parameter files of the solartrack graph.
+It holds the solartrack graph, described once: its plan (solartrack_bringup.graph), the
+``solartrack up`` launcher (solartrack_bringup.up), and the launch and parameter files.
 """
 
 from glob import glob
@@ -25,8 +26,9 @@ setup(
     maintainer='solartrack maintainers',
     maintainer_email='solartrack-maintainers@example.org',
     description=(
-        'Launch files and parameter files that start the solartrack graph (sun reference, '
-        'plant or STM32 bridge, controller, metrics, recorder).'
+        'The solartrack graph: its plan, the `solartrack up` launcher, and the launch and '
+        'parameter files (sun reference, plant or STM32 bridge, controller, metrics, '
+        'supervisor, recorder).'
     ),
     license='Apache-2.0',
     python_requires='>=3.10',

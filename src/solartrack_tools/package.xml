@@ -4,43 +4,16 @@
   <name>solartrack_tools</name>
   <version>0.1.0</version>
   <description>
-    The `solartrack` command: the offline simulation engine (`solartrack simulate`), tracking and
-    energy metrics and the comparison report (`solartrack compare`).
+    Deprecated: the old `ros2 run solartrack_tools metrics|supervisor|solartrack` names, kept for
+    one release; each prints a deprecation line and runs the new executable.
   </description>
   <maintainer email="solartrack-maintainers@example.org">solartrack maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- Python libraries (rosdep keys; the -pip keys and python3-zstandard are defined in
-       requirements/rosdep.yaml of the workspace). -->
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-pvlib-pip</exec_depend>
-  <exec_depend>python3-pandas</exec_depend>
-  <exec_depend>python3-mcap-pip</exec_depend>
-  <exec_depend>python3-zstandard</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-dask-distributed-pip</exec_depend>
-  <exec_depend>python3-pyarrow-pip</exec_depend>
-
-  <!-- The packages whose cores this one drives. -->
-  <exec_depend>solartrack_ephemeris</exec_depend>
-  <exec_depend>solartrack_sim</exec_depend>
-  <exec_depend>solartrack_control</exec_depend>
-  <exec_depend>solartrack_bag</exec_depend>
-
-  <!-- The rclpy node shells. -->
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>solartrack_msgs</exec_depend>
-  <exec_depend>solartrack_node</exec_depend>
-  <exec_depend>trajectory_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
+  <!-- The packages whose executables the old names run. -->
+  <exec_depend>solartrack_cli</exec_depend>
+  <exec_depend>solartrack_engine</exec_depend>
+  <exec_depend>solartrack_supervisor</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from solartrack_tools import recovery
+from solartrack_engine import recovery
 import test_stability as ts
 
 START_H = 11.0

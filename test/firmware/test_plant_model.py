@@ -188,7 +188,7 @@ def test_actuator_and_encoder_match_the_kernels(lib):
 
 
 def drives(setup):
-    """Return the two drives, actuator and plant parameters, as solartrack_sim.board has them."""
+    """Return the two drives, actuator and plant parameters, as solartrack_sim.link.board does."""
     torque = dataclasses.replace(setup.actuator_config, mode='torque')
     return {False: (setup.arrays['act_p'], setup.arrays['plant_p']),
             True: (f64(torque.params()), f64(setup.plant_config.params()))}

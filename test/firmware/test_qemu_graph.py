@@ -55,7 +55,7 @@ def _up(ros_env, tmp_path, port, *args):
 
 
 def _engine_settled_deg(duration_s, settle_s):
-    from solartrack_tools import engine
+    from solartrack_engine import engine
     result = engine.run(engine.Scenario(controller='pid', case='test_bed', start_h=12.0,
                                         end_h=12.0 + duration_s / 3600.0, settle_s=settle_s,
                                         log_rate_hz=None))

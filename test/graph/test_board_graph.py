@@ -46,7 +46,7 @@ COUNT_DEG = 0.25            # one encoder count
 
 
 def _engine_settled_deg(controller, case, duration_s, settle_s):
-    from solartrack_tools import engine
+    from solartrack_engine import engine
     result = engine.run(engine.Scenario(controller=controller, case=case, start_h=12.0,
                                         end_h=12.0 + duration_s / 3600.0, settle_s=settle_s,
                                         log_rate_hz=None))

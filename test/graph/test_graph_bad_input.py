@@ -36,7 +36,7 @@ NODES = {
     'sun_reference': 'solartrack_ephemeris.nodes.sun_reference',
     'controller': 'solartrack_control.nodes.controller',
     'plant': 'solartrack_sim.nodes.plant',
-    'metrics': 'solartrack_tools.nodes.metrics',
+    'metrics': 'solartrack_engine.nodes.metrics',
     'recorder': 'solartrack_bag.nodes.recorder',
 }
 

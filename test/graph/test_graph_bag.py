@@ -42,7 +42,7 @@ def _same(a, b):
 @pytest.fixture(scope='module')
 def offline(tmp_path_factory):
     out = tmp_path_factory.mktemp('offline')
-    subprocess.run([sys.executable, '-m', 'solartrack_tools.cli', 'simulate', *SCENARIO,
+    subprocess.run([sys.executable, '-m', 'solartrack_cli.cli', 'simulate', *SCENARIO,
                     '--end', '11:00.1666666666666667', '--log-rate', 'full', '--quiet',
                     '--out', str(out)], check=True, capture_output=True, timeout=300)
     return read_bag(out / 'aadrc-test_bed', topics=TOPICS)

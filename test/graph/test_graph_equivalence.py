@@ -4,7 +4,7 @@ The live graph in lockstep computes the offline engine's numbers (issue 7, "What
 Each controller in both of the paper's cases runs the paper's scenario (day 93 at 19.12 N,
 99.12 W, Cooper, the plant of Eq. (38), the joint encoders) across noon as a graph of separate
 nodes, and the metrics the metrics node integrated from the messages must equal, bit for bit,
-those of ``solartrack simulate`` (solartrack_tools.engine) over the same window: 20 s for the
+those of ``solartrack simulate`` (solartrack_engine.engine) over the same window: 20 s for the
 adaptive ADRC (80 of its 0.25 s estimation windows), 10 s for the three baselines (the suite's
 time budget: a 60 s graph run costs about 30 s here; ``benchmarks/bench_graph.py
 --equivalence`` runs all eight for 60 s). The
@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 import pytest
-from solartrack_tools import engine as E
+from solartrack_engine import engine as E
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 

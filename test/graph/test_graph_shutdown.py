@@ -81,7 +81,7 @@ NODES = {
     'controller': ('solartrack_control.nodes.controller', []),
     'plant': ('solartrack_sim.nodes.plant', []),
     'sun_reference': ('solartrack_ephemeris.nodes.sun_reference', []),
-    'metrics': ('solartrack_tools.nodes.metrics', []),
+    'metrics': ('solartrack_engine.nodes.metrics', []),
     'recorder': ('solartrack_bag.nodes.recorder', ['-p', 'output:={bag}']),
 }
 

@@ -4,7 +4,7 @@ Start-up: a node is ready within a stated time, and nothing is compiled at start
 The controller process is started with the sun reference already up and the test process in
 the plant's place publishing /joint_states at 1 kHz: its first command must arrive within
 READY_S (measured here: 2-4 s, mostly imports and discovery; docs/graph.md). The numba kernels
-were compiled into their caches by ``make setup`` (solartrack_tools.warm): a fresh process
+were compiled into their caches by ``make setup`` (solartrack_engine.warm): a fresh process
 running every kernel of the nodes and the engine compiles none.
 """
 
@@ -20,7 +20,7 @@ READY_S = 10.0
 
 
 def test_every_kernel_loads_from_the_cache(venv_python):
-    code = ('from solartrack_tools.warm import warm; '
+    code = ('from solartrack_engine.warm import warm; '
             'compiled, loaded = warm(report=lambda line: None); print(compiled, loaded)')
     result = subprocess.run([venv_python, '-c', code], capture_output=True, text=True,
                             timeout=600)
@@ -116,8 +116,8 @@ def test_a_recorder_started_first_and_a_late_peer_stall_nothing(
 def test_up_names_who_waits_for_what_when_the_graph_does_not_start(run_up):
     # A controller held back for longer than up's start bound (the readiness hook): up stops
     # the graph START_STALL_S after the last node came up, says who waits for what, exits 1.
+    from solartrack_bringup.up import START_STALL_S
     from solartrack_node.readiness import DELAY_ENV
-    from solartrack_tools.up import START_STALL_S
 
     t0 = time.monotonic()
     run = run_up('--controller', 'pid', '--mode', 'lockstep', '--duration', '2', record=False,

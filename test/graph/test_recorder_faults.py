@@ -42,7 +42,7 @@ def _numbers(bag):
 def _recorder(spawn, ros_env, tmp_path, *args, preexec_fn=None, python_prelude=None):
     log = open(tmp_path / 'recorder.log', 'w')
     if python_prelude:
-        command = [sys.executable, '-c', python_prelude + '\nfrom solartrack_tools.cli import '
+        command = [sys.executable, '-c', python_prelude + '\nfrom solartrack_cli.cli import '
                    'main\nimport sys\nsys.exit(main(["record", *sys.argv[1:]]))', *args]
     else:
         command = [SOLARTRACK, 'record', *args]

@@ -24,7 +24,7 @@ EXECUTABLES = {
     ('solartrack_ephemeris', 'sun_reference'): 'algorithm:=psa',
     ('solartrack_sim', 'plant'): 'case:=windy',
     ('solartrack_sim', 'stm32_bridge'): 'drive:=voltage',
-    ('solartrack_tools', 'metrics'): 'join:=maybe',
+    ('solartrack_engine', 'metrics'): 'join:=maybe',
 }
 
 

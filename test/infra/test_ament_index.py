@@ -14,8 +14,10 @@ import sys
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 import pytest
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_control',
-                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_sim', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli', 'solartrack_control',
+                   'solartrack_engine', 'solartrack_ephemeris', 'solartrack_node',
+                   'solartrack_report', 'solartrack_sim', 'solartrack_studies',
+                   'solartrack_supervisor', 'solartrack_tools')
 
 
 def console_scripts(package):
@@ -44,7 +46,7 @@ def test_package_is_in_the_ament_index_of_the_venv(monkeypatch, repo_root, packa
 
 
 def test_the_umbrella_is_a_declared_executable():
-    assert 'solartrack' in console_scripts('solartrack_tools')
+    assert 'solartrack' in console_scripts('solartrack_cli')
 
 
 @pytest.mark.parametrize('package', PYTHON_PACKAGES)
@@ -61,7 +63,7 @@ def test_console_script_names_are_unique_across_packages():
 
 
 def test_umbrella_runs_through_the_ros2_run_path(ros2run_resolve, tmp_path):
-    path = ros2run_resolve('solartrack_tools', 'solartrack', sys.prefix)
+    path = ros2run_resolve('solartrack_cli', 'solartrack', sys.prefix)
     result = subprocess.run([path, '--version'], capture_output=True, text=True,
                             env={'PATH': '/usr/bin:/bin'}, cwd=tmp_path, timeout=60)
     assert result.returncode == 0, result.stderr
@@ -72,7 +74,7 @@ def test_resolver_rejects_unknown_packages_and_executables(ros2run_resolve):
     with pytest.raises(LookupError, match='not found'):
         ros2run_resolve('solartrack_nonexistent', 'x', sys.prefix)
     with pytest.raises(LookupError, match='0 executables'):
-        ros2run_resolve('solartrack_tools', 'no_such_exe', sys.prefix)
+        ros2run_resolve('solartrack_cli', 'no_such_exe', sys.prefix)
 
 
 @pytest.mark.parametrize('package', PYTHON_PACKAGES)

@@ -13,7 +13,7 @@ import textwrap
 from xml.etree import ElementTree
 
 import pytest
-from solartrack_tools import cli
+from solartrack_cli import cli
 
 FAKE_PACKAGE = 'solartrack_fakecmds'
 FAKE_MODULES = {
@@ -189,7 +189,7 @@ def test_ctrl_c_exits_130(fake, capsys):
 
 
 def test_version_is_the_package_xml_version(repo_root, capsys):
-    xml = os.path.join(repo_root, 'src', 'solartrack_tools', 'package.xml')
+    xml = os.path.join(repo_root, 'src', 'solartrack_cli', 'package.xml')
     version = ElementTree.parse(xml).getroot().findtext('version')
     status, out, _ = invoke(capsys, '--version')
     assert (status, out) == (0, f'solartrack {version}\n')
@@ -214,7 +214,7 @@ def test_installed_console_script_help_is_fast_and_imports_nothing_heavy(tmp_pat
     probe = textwrap.dedent("""
         import json, sys, time
         start = time.perf_counter()
-        from solartrack_tools import cli
+        from solartrack_cli import cli
         try:
             cli.main(['--help'])
         except SystemExit:

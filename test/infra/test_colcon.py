@@ -15,8 +15,10 @@ import sys
 
 import pytest
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_control',
-                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_sim', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli', 'solartrack_control',
+                   'solartrack_engine', 'solartrack_ephemeris', 'solartrack_node',
+                   'solartrack_report', 'solartrack_sim', 'solartrack_studies',
+                   'solartrack_supervisor', 'solartrack_tools')
 ALL_PACKAGES = PYTHON_PACKAGES + ('solartrack_msgs',)
 IGNORED = shutil.ignore_patterns('__pycache__', '*.egg-info', '*.pyc', 'build', 'install', 'log')
 # Every package's executables, as its setup.py lists them (explicit entry points).
@@ -25,7 +27,9 @@ EXECUTABLES = {
     'solartrack_control': ['controller'],
     'solartrack_ephemeris': ['sun_reference'],
     'solartrack_sim': ['plant', 'stm32_bridge'],
-    'solartrack_tools': ['metrics', 'solartrack', 'supervisor'],
+    'solartrack_cli': ['solartrack'],
+    'solartrack_engine': ['metrics'],
+    'solartrack_supervisor': ['supervisor'],
 }
 
 pytestmark = pytest.mark.slow
@@ -95,7 +99,7 @@ def test_every_console_script_is_where_ros2_run_looks(workspace, ros2run_resolve
     for exe in installed_console_scripts(install, package):
         path = ros2run_resolve(package, exe, prefixes)
         assert path == str(install / package / 'lib' / package / exe)
-    if package == 'solartrack_tools':
+    if package == 'solartrack_cli':
         assert 'solartrack' in installed_console_scripts(install, package)
 
 
@@ -110,15 +114,15 @@ def test_messages_import_from_the_install_tree_after_sourcing_setup_bash(workspa
 
 
 def test_umbrella_runs_from_the_install_tree(workspace):
-    exe = 'install/solartrack_tools/lib/solartrack_tools/solartrack'
+    exe = 'install/solartrack_cli/lib/solartrack_cli/solartrack'
     script = f'source install/setup.bash && {exe} --version && python -c ' \
-             '"import solartrack_tools.cli as c; print(c.__file__)"'
+             '"import solartrack_cli.cli as c; print(c.__file__)"'
     result = subprocess.run(['bash', '-c', script], cwd=workspace, env=clean_env(),
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     version, module = result.stdout.strip().splitlines()
     assert version.startswith('solartrack ')
-    assert module.startswith(str(workspace / 'install' / 'solartrack_tools'))
+    assert module.startswith(str(workspace / 'install' / 'solartrack_cli'))
 
 
 def test_every_executable_is_installed_and_the_launch_files_are_shared(workspace):

@@ -15,8 +15,10 @@ from catkin_pkg.package import parse_package
 import pytest
 import yaml
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_control',
-                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_sim', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli', 'solartrack_control',
+                   'solartrack_engine', 'solartrack_ephemeris', 'solartrack_node',
+                   'solartrack_report', 'solartrack_sim', 'solartrack_studies',
+                   'solartrack_supervisor', 'solartrack_tools')
 ALL_PACKAGES = PYTHON_PACKAGES + ('solartrack_msgs',)
 NODE_DEPENDENCIES = {'rclpy', 'std_msgs', 'sensor_msgs', 'diagnostic_msgs', 'rosgraph_msgs',
                      'solartrack_msgs', 'solartrack_node'}
@@ -26,8 +28,11 @@ EXECUTABLES = {
     'solartrack_control': {'controller'},
     'solartrack_ephemeris': {'sun_reference'},
     'solartrack_sim': {'plant', 'stm32_bridge'},
-    'solartrack_tools': {'metrics', 'solartrack', 'supervisor'},
+    'solartrack_engine': {'metrics'},
+    'solartrack_supervisor': {'supervisor'},
 }
+# The umbrella command's package (no node).
+COMMANDS = {'solartrack_cli': {'solartrack'}}
 # ROS packages a real Jazzy install has that the PyPI wheels do not (the launch files' needs).
 UPSTREAM_ROS_PACKAGES = {'launch', 'launch_ros'}
 # What each package's cores need (the issue and design.md), as rosdep keys.
@@ -38,10 +43,13 @@ LIBRARY_DEPENDENCIES = {
     'solartrack_control': {'python3-numpy', 'python3-scipy', 'python3-numba'},
     'solartrack_bag': {'python3-numpy', 'python3-mcap-pip', 'python3-zstandard',
                        'python3-yaml'},
-    'solartrack_tools': {'python3-numpy', 'python3-scipy', 'python3-numba', 'python3-pvlib-pip',
-                         'python3-pandas', 'python3-mcap-pip', 'python3-zstandard',
-                         'python3-yaml', 'python3-matplotlib', 'solartrack_ephemeris',
-                         'solartrack_sim', 'solartrack_control', 'solartrack_bag'},
+    'solartrack_engine': {'python3-numpy', 'python3-scipy', 'python3-numba',
+                          'python3-pvlib-pip', 'python3-pandas', 'python3-mcap-pip',
+                          'python3-zstandard', 'python3-yaml', 'solartrack_ephemeris',
+                          'solartrack_sim', 'solartrack_control', 'solartrack_bag'},
+    'solartrack_studies': {'python3-dask-distributed-pip', 'python3-pyarrow-pip',
+                           'python3-matplotlib', 'solartrack_engine'},
+    'solartrack_report': {'python3-numpy', 'python3-matplotlib', 'solartrack_bag'},
 }
 # Keys present in ros/rosdistro's rosdep/python.yaml (checked against its Aug 2026 snapshot).
 UPSTREAM_ROSDEP_KEYS = {'python3-numpy', 'python3-scipy', 'python3-numba', 'python3-pandas',
@@ -170,7 +178,7 @@ def test_entry_points_name_every_node_module(repo_root, name):
         'a node executable that does not start in solartrack_node.entry'
     listed = {exe: entry.NODES[exe].partition(':')[0] for exe in through_entry}
     listed.update(re.findall(r"'(\w+) = ([\w.]+\.cli):main'", text))    # the command line
-    assert set(listed) == EXECUTABLES.get(name, set())
+    assert set(listed) == EXECUTABLES.get(name, set()) | COMMANDS.get(name, set())
     nodes = os.path.join(repo_root, 'src', name, name, 'nodes')
     modules = set()
     if os.path.isdir(nodes):

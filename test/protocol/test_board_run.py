@@ -1,5 +1,5 @@
 """
-solartrack_tools.board_run, the in-process run through the virtual board, against the engine.
+solartrack_engine.board_run, the in-process run through the virtual board, against the engine.
 
 The engine is an independent path: its plant kernels without the board, its watchdog, the
 frames and the integer duties and currents. The board quantises the command to the link's
@@ -10,9 +10,9 @@ units (1e-4 duty, 0.1 mA), so the two agree within what that changes, inside one
 import math
 
 import pytest
-from solartrack_sim import protocol as p
-from solartrack_tools import board_run, engine
-from solartrack_tools.errors import ScenarioError
+from solartrack_cli.errors import ScenarioError
+from solartrack_engine import board_run, engine
+from solartrack_sim.link import protocol as p
 
 COUNT_RAD = 2 * math.pi / 1440
 

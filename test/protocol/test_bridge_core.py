@@ -1,5 +1,5 @@
 """
-The bridge's conversions (solartrack_sim.bridge) against the actuator model and the board.
+The bridge's conversions (solartrack_sim.link.bridge) against the actuator model and the board.
 
 The actuator kernel (voltage mode) is the independent reference: the duty the bridge computes
 for a torque must make the kernel apply that torque at standstill, and the power the bridge
@@ -11,11 +11,11 @@ import math
 import numpy as np
 import pytest
 from solartrack_sim import actuator as sa
-from solartrack_sim import board as sb
 from solartrack_sim import cases
-from solartrack_sim import protocol as p
-from solartrack_sim.bridge import BridgeConfig, ClockMap, SpeedEstimator
 from solartrack_sim.errors import ConfigError
+from solartrack_sim.link import board as sb
+from solartrack_sim.link import protocol as p
+from solartrack_sim.link.bridge import BridgeConfig, ClockMap, SpeedEstimator
 
 
 def kernel(config, volts, qd):

@@ -8,7 +8,7 @@ import struct
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from solartrack_sim import protocol as p
+from solartrack_sim.link import protocol as p
 
 # The suite's profile (test/conftest.py) is derandomized; this module's examples per test.
 EXAMPLES = settings(max_examples=300)

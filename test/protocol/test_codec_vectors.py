@@ -13,7 +13,7 @@ import subprocess
 import sys
 
 import pytest
-from solartrack_sim import protocol as p
+from solartrack_sim.link import protocol as p
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 VECTORS = json.loads((ROOT / 'docs' / 'protocol_vectors.json').read_text())

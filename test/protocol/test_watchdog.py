@@ -1,11 +1,11 @@
-"""The board's state machine (solartrack_sim.board.Watchdog) against the vectors' scenarios."""
+"""The board's state machine (solartrack_sim.link.board.Watchdog) against the vectors."""
 
 import json
 import pathlib
 
 import pytest
-from solartrack_sim import board
-from solartrack_sim import protocol as p
+from solartrack_sim.link import board
+from solartrack_sim.link import protocol as p
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCENARIOS = json.loads((ROOT / 'docs' / 'protocol_vectors.json').read_text())['watchdog']

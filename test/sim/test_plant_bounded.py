@@ -136,7 +136,7 @@ def test_the_ladrc_start_that_diverged_runs_to_the_end():
     # paper's plant to a state of 1e90 within the first chunk ("the plant integration
     # failed"). It swings wide (the LADRC's paper gains are not made for such a start) and
     # now comes back: a result, not a crash.
-    from solartrack_tools import recovery
+    from solartrack_engine import recovery
     r = recovery.run('ladrc', 'undisturbed', 12.0, (1.0, 0.0), duration_s=20.0,
                      at_s=(1.0, 20.0))
     assert np.all(np.isfinite(r.max_error_after_rad))

@@ -3,7 +3,7 @@
 import math
 
 import numpy as np
-from solartrack_ephemeris import shaping
+from solartrack_supervisor import shaping
 
 #: Sun rates of the synthetic reference, about the paper's at mid-morning. [rad/s]
 SUN_RATE_RAD_S = (6.0e-5, 4.0e-5)

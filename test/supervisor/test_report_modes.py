@@ -3,7 +3,7 @@
 import types
 
 import numpy as np
-from solartrack_tools.report import figures, series
+from solartrack_report import figures, series
 
 NS_PER_H = 3_600_000_000_000
 

@@ -1,5 +1,5 @@
 """
-The supervisor's core (solartrack_tools.supervisor, solartrack_ephemeris.shaping), no ROS.
+The supervisor's core (solartrack_supervisor.core, solartrack_supervisor.shaping), no ROS.
 
 Reference values come from outside the code under test: the wind stow and release ticks
 from running means computed here with numpy's cumulative sums over a gust series of the
@@ -15,10 +15,10 @@ import sys
 
 import numpy as np
 import pytest
-from solartrack_ephemeris import shaping
 from solartrack_msgs.msg import ControllerState
 from solartrack_sim import wind as sw
-from solartrack_tools import supervisor as sv
+from solartrack_supervisor import core as sv
+from solartrack_supervisor import shaping
 from sup_harness import synthetic_sun
 
 CFG = {'tick_s': 0.1, 'wind_gust_window_s': 3.0, 'wind_mean_window_s': 30.0,
@@ -115,7 +115,7 @@ def test_step_refuses_another_period():
 
 
 def test_core_imports_no_ros():
-    code = ('import sys, solartrack_tools.supervisor, solartrack_ephemeris.shaping; '
+    code = ('import sys, solartrack_supervisor.core, solartrack_supervisor.shaping; '
             'bad = [m for m in sys.modules if m.startswith(("rclpy", "solartrack_msgs", '
             '"std_msgs", "trajectory_msgs"))]; print(bad); sys.exit(1 if bad else 0)')
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,

@@ -11,8 +11,8 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
-from solartrack_ephemeris import shaping
-from solartrack_tools import supervisor as sv
+from solartrack_supervisor import core as sv
+from solartrack_supervisor import shaping
 from sup_harness import synthetic_sun
 
 # The suite's profile (test/conftest.py) is derandomized; this module's examples per test.

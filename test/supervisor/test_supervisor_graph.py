@@ -19,8 +19,8 @@ import pytest
 from rclpy.serialization import deserialize_message
 import scenario as sc
 from solartrack_bag import reader
+from solartrack_bringup.graph import LOCKSTEP_STALE_S
 from solartrack_msgs.msg import ControllerState, SupervisorMode
-from solartrack_tools.graph import LOCKSTEP_STALE_S
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -194,7 +194,7 @@ def test_scripted_day_in_lockstep(ros_env, rclpy_context, tmp_path, run):
         # timeout then 2 s). Not longer: a subscriber of the lockstep loop stopped for 5.5 s
         # left the plant blocked in its publication for 60 s after it resumed.
         (10.5, 'supervisor_pause', lambda op: (sc.stall(
-            process, 0.6 * LOCKSTEP_STALE_S, 'solartrack_tools.nodes.supervisor', op),
+            process, 0.6 * LOCKSTEP_STALE_S, 'solartrack_supervisor.nodes.supervisor', op),
             op.spin(0.5))),
         (13.5, 'goto', sc.after_mode('TRACK', 2, lambda op: op.call(
             'goto', sc.goto(3.0, 1.1)))),

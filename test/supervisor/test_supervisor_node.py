@@ -30,8 +30,9 @@ def test_the_sun_azimuth_branch_follows_the_supervisors_stow_azimuth():
     """graph.plan and up's --param: the sun reference starts nearest the wrap's middle."""
     import math
 
-    from solartrack_tools import engine, graph, up
-    from solartrack_tools import supervisor as sv
+    from solartrack_bringup import graph, up
+    from solartrack_engine import engine
+    from solartrack_supervisor import core as sv
 
     scenario = engine.Scenario(controller='pid', case='undisturbed', start_h=18.1, end_h=18.2)
     plain = graph.plan(scenario, 'lockstep', 10.0)

@@ -35,7 +35,7 @@ def test_a_stopped_supervisor_does_not_hold_the_plant(ros_env, tmp_path):
             assert up.poll() is None and time.monotonic() < deadline, up.communicate()
             time.sleep(0.1)
         time.sleep(0.5)
-        pid = child_pid(up.pid, 'solartrack_tools.nodes.supervisor')
+        pid = child_pid(up.pid, 'solartrack_supervisor.nodes.supervisor')
         os.kill(pid, signal.SIGSTOP)
         stopped = time.monotonic()
         try:

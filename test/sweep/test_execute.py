@@ -5,9 +5,9 @@ import os
 
 import pandas as pd
 import pytest
-from solartrack_tools.sweep import execute as ex
-from solartrack_tools.sweep import spec, store
-from solartrack_tools.sweep.point import run_point
+from solartrack_studies import execute as ex
+from solartrack_studies import spec, store
+from solartrack_studies.point import run_point
 
 distributed = pytest.importorskip('distributed')
 
@@ -105,7 +105,7 @@ def test_a_lost_worker_is_retried_on_a_process_cluster(tmp_path):
         if point.scenario.controller == 'pid' and not marker.exists():
             marker.write_text('x')
             os._exit(1)
-        from solartrack_tools.sweep.execute import run_task
+        from solartrack_studies.execute import run_task
 
         return run_task(point, key, version, bag_dir)
 

@@ -7,10 +7,10 @@ import numpy as np
 import pandas as pd
 import pvlib
 import pytest
+from solartrack_engine import engine as E
 from solartrack_ephemeris import cooper
-from solartrack_tools import engine as E
-from solartrack_tools.sweep import point as sp
-from solartrack_tools.sweep import spec
+from solartrack_studies import point as sp
+from solartrack_studies import spec
 
 WINDOW = {'start': '11:00', 'end': '11:00.25'}   # 15 s
 

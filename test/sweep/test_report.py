@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats
-from solartrack_tools.sweep import report
+from solartrack_studies import report
 
 
 def _brute_front(x, y):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 from solartrack_ephemeris import cooper
-from solartrack_tools.sweep import spec
+from solartrack_studies import spec
 
 ISSUE_SPEC = {'base': {'config': 'config/paper.yaml', 'start': '11:00', 'end': '11:10'},
               'grid': {'controller': ['aadrc', 'pid'], 'day_of_year': [93, 180]}}

@@ -12,7 +12,7 @@ from this code's output.
 import math
 
 import pytest
-from solartrack_tools import engine as E
+from solartrack_engine import engine as E
 
 PAPER_BAND_RAD = math.radians(0.5)
 # The baselines have no band in the paper; they must stay bounded and well under a degree.

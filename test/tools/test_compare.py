@@ -20,10 +20,10 @@ import numpy as np
 from PIL import Image
 import pytest
 from solartrack_bag import BagWriter, read_run_metadata
-from solartrack_tools import cli
-from solartrack_tools.engine import Scenario
-from solartrack_tools.report import figures, runs
-from solartrack_tools.simulate import run_one
+from solartrack_cli import cli
+from solartrack_engine.engine import Scenario
+from solartrack_engine.simulate import run_one
+from solartrack_report import figures, runs
 
 REPO = Path(__file__).resolve().parents[2]
 VENV_SOLARTRACK = REPO / '.venv' / 'bin' / 'solartrack'
@@ -379,7 +379,7 @@ def test_cli_through_the_venv_executable(bags, tmp_path):
 
 
 def test_subcommand_module_imports_no_numpy_or_matplotlib():
-    code = ('import sys, solartrack_tools.compare as c; '
+    code = ('import sys, solartrack_report.compare as c; '
             'print(sorted(m for m in ("numpy", "matplotlib") if m in sys.modules))')
     done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           timeout=60)

@@ -12,13 +12,13 @@ import math
 
 import numpy as np
 import pytest
+from solartrack_cli.errors import ScenarioError
 import solartrack_control as sctl
 from solartrack_control import layout as cl
+from solartrack_engine import engine as E
+from solartrack_engine import metrics as mt
 from solartrack_ephemeris import evaluate
 from solartrack_sim import actuator, chen, encoder, plant, wind
-from solartrack_tools import engine as E
-from solartrack_tools import metrics as mt
-from solartrack_tools.errors import ScenarioError
 
 SHORT = {'start_h': 10.0, 'end_h': 10.0 + 3.0 / 3600.0, 'log_rate_hz': None}
 

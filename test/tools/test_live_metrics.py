@@ -1,5 +1,5 @@
 """
-The live metrics' join against the offline engine (solartrack_tools.live_metrics).
+The live metrics' join against the offline engine (solartrack_engine.live_metrics).
 
 The engine integrates each sample's true state, estimate and energy terms in one loop; the
 metrics node gets them on three topics whose messages arrive interleaved in any order, and one
@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 from solartrack_control import layout as cl
+from solartrack_engine import engine as E
+from solartrack_engine.live_metrics import LiveMetrics
 from solartrack_ephemeris import trajectory
 from solartrack_sim import actuator as sa
 from solartrack_sim import tick as tk
-from solartrack_tools import engine as E
-from solartrack_tools.live_metrics import LiveMetrics
 
 DURATION_S = 8.0
 SETTLE_S = 1.0

@@ -12,10 +12,11 @@ import argparse
 import math
 
 import pytest
+from solartrack_bringup import graph
+from solartrack_cli.errors import ArgumentError, ScenarioError
 import solartrack_control as sc
+from solartrack_engine import engine, simulate
 from solartrack_node.params import build_dataclass, dataclass_params
-from solartrack_tools import engine, graph, simulate
-from solartrack_tools.errors import ArgumentError, ScenarioError
 
 
 def _node_config(params):

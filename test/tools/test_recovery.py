@@ -17,7 +17,7 @@ reproduced bit for bit since; test_closed_loop_paper.py checks them against the 
 import math
 
 import pytest
-from solartrack_tools import engine, recovery
+from solartrack_engine import engine, recovery
 
 BAND = math.radians(0.5)
 SERVICE = 'aadrc:service'

@@ -16,8 +16,8 @@ import pytest
 import solartrack_bag as sb
 from solartrack_control import api
 from solartrack_control.api import CONTROLLERS
-from solartrack_tools import engine as E
-from solartrack_tools import replay as R
+from solartrack_engine import engine as E
+from solartrack_engine import replay as R
 
 SOLARTRACK = os.path.join(os.path.dirname(sys.executable), 'solartrack')
 COMMANDS = '/effort_controller/commands'

@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 from solartrack_control import layout as cl
-from solartrack_tools import engine as E
-from solartrack_tools import runbag
-from solartrack_tools.simulate import run_one
+from solartrack_engine import engine as E
+from solartrack_engine import runbag
+from solartrack_engine.simulate import run_one
 import yaml
 
 REPO = Path(__file__).resolve().parents[2]
@@ -148,7 +148,7 @@ def test_same_seed_same_bag_contents(tmp_path):
 
 
 def test_cli_runs_in_parallel(tmp_path):
-    exe = [sys.executable, '-m', 'solartrack_tools.cli']
+    exe = [sys.executable, '-m', 'solartrack_cli.cli']
     done = subprocess.run(exe + ['simulate', '--controller', 'pid,ladrc', '--case', 'undisturbed',
                                  '--start', '09:00', '--end', '09:01', '--log-rate', '5',
                                  '--jobs', '2', '--out', str(tmp_path)],
@@ -162,7 +162,7 @@ def test_cli_runs_in_parallel(tmp_path):
 
 
 def _cli(args, capsys):
-    from solartrack_tools.cli import main
+    from solartrack_cli.cli import main
 
     try:
         status = main(args)
@@ -199,7 +199,7 @@ def test_an_output_directory_that_cannot_be_made_is_a_one_line_error(tmp_path, c
 
 
 def test_a_run_shorter_than_the_settling_time_has_no_settled_metrics(tmp_path, capsys):
-    from solartrack_tools import cli
+    from solartrack_cli import cli
     status = cli.main(['simulate', '--controller', 'pid', '--start', '09:00', '--end', '09:01',
                        '--settle', '300', '--quiet', '--out', str(tmp_path)])
     assert status in (0, None)
@@ -252,7 +252,7 @@ def test_bad_config_files_are_named(tmp_path, capsys, text, name):
 def test_shipped_config_files_are_valid_scenarios():
     import argparse
 
-    from solartrack_tools import simulate
+    from solartrack_engine import simulate
 
     windows = (('paper.yaml', (8.0, 20.0)), ('demo.yaml', (11.0 + 59 / 60, 12.0 + 1 / 60)))
     for name, window in windows:

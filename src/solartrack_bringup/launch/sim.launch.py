@@ -7,7 +7,7 @@ ros2 launch solartrack_bringup sim.launch.py plant:=stm32 port:=/dev/ttyACM0
 ros2 launch solartrack_bringup sim.launch.py plant:=board port:=/tmp/board mode:=lockstep
 ros2 launch solartrack_bringup sim.launch.py supervisor:=true     # modes, stow, operator
 
-The same graph as ``solartrack up`` (solartrack_tools.graph): in lockstep the plant publishes
+The same graph as ``solartrack up`` (solartrack_bringup.graph): in lockstep the plant publishes
 /clock and every other node uses sim time; in realtime the window is replayed from the start
 of the sun reference node (plus start_delay_s) on the wall clock. ``plant:=stm32`` puts the
 bridge to the board on ``port`` in the plant's place (docs/hardware.md); ``plant:=board`` also
@@ -121,14 +121,14 @@ def generate_launch_description():
         DeclareLaunchArgument('supervisor', default_value='false', choices=['true', 'false'],
                               description='the supervisor between the sun reference and '
                               'the controller (docs/operations.md)'),
-        ExecuteProcess(cmd=[sys.executable, '-m', 'solartrack_sim.virtual_board',
+        ExecuteProcess(cmd=[sys.executable, '-m', 'solartrack_sim.link.virtual_board',
                             '--port-link', LaunchConfiguration('port'), '--clock', mode,
                             '--case', LaunchConfiguration('case')],
                        condition=IfCondition(virtual), output='screen'),
         Node(package='solartrack_bag', executable='recorder', name='recorder',
              condition=IfCondition(record),
              parameters=[{'use_sim_time': lockstep, 'output': LaunchConfiguration('bag')}]),
-        Node(package='solartrack_tools', executable='metrics', name='metrics',
+        Node(package='solartrack_engine', executable='metrics', name='metrics',
              parameters=[params_file, {
                  'use_sim_time': lockstep, 'duration_s': duration,
                  'join': PythonExpression(["'stamp' if '", mode, "' == 'lockstep' else 'latest'"]),
@@ -141,7 +141,7 @@ def generate_launch_description():
                  'start_delay_s': ParameterValue(LaunchConfiguration('start_delay_s'),
                                                  value_type=float),
                  'trajectory_topic': sun_topic, 'stow_azimuth_rad': sun_stow_azimuth}]),
-        Node(package='solartrack_tools', executable='supervisor', name='supervisor',
+        Node(package='solartrack_supervisor', executable='supervisor', name='supervisor',
              condition=IfCondition(supervised), parameters=[params_file, {
                  'use_sim_time': lockstep,
                  'sun_trajectory_topic': '/solartrack/sun_trajectory',

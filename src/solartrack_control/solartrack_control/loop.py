@@ -2,7 +2,7 @@
 The controller node's tick, without ROS: checks, reference, kernel, in the offline engine's order.
 
 One call of :meth:`ControlLoop.step` is the controller's part of a tick of the offline engine
-(``solartrack_tools.engine.run_chunk_kernel``): the reference q*, q*', q*'' at the
+(``solartrack_engine.engine.run_chunk_kernel``): the reference q*, q*', q*'' at the
 measurement's stamp (:class:`solartrack_ephemeris.trajectory.ReferenceFollower`, the engine's
 table rebuilt bit for bit from the trajectory's knots), then the same controller kernel with
 the same inputs ``[q_meas, q*, q*', q*'']`` and the same nominal ``dt_s``. Nothing here reads a

@@ -79,8 +79,8 @@ NODES = {
     'stm32_bridge': 'solartrack_sim.nodes.stm32_bridge:main',
     'controller': 'solartrack_control.nodes.controller:main',
     'sun_reference': 'solartrack_ephemeris.nodes.sun_reference:main',
-    'metrics': 'solartrack_tools.nodes.metrics:main',
-    'supervisor': 'solartrack_tools.nodes.supervisor:main',
+    'metrics': 'solartrack_engine.nodes.metrics:main',
+    'supervisor': 'solartrack_supervisor.nodes.supervisor:main',
     'recorder': 'solartrack_bag.nodes.recorder:main',
     'player': 'solartrack_bag.nodes.player:main',
 }

@@ -133,7 +133,7 @@ class PlantLoop:
         Change the drive from the next apply() on: actuator and matching plant parameters.
 
         A board switches between its voltage-mode driver and its current loop
-        (solartrack_sim.board); the two need different plants (the back-EMF damping is in the
+        (solartrack_sim.link.board); the two need different plants (the back-EMF damping is in the
         plant only in voltage mode, solartrack_sim.actuator.with_back_emf).
         """
         self._act_p = act_p

@@ -3,7 +3,7 @@ The plant side of one control tick, as jitted kernels shared by the offline engi
 
 One tick (docs/design.md, "One tick") splits at the controller: the plant side measures before
 it and actuates and integrates after it. The offline engine
-(``solartrack_tools.engine.run_chunk_kernel``) calls these kernels inside its jitted loop;
+(``solartrack_engine.engine.run_chunk_kernel``) calls these kernels inside its jitted loop;
 the plant node (:class:`solartrack_sim.loop.PlantLoop`) calls the very same kernels once per
 tick from Python. There is no second implementation of the plant's tick.
 
@@ -36,7 +36,7 @@ FAULT_PLANT = 8
 N_PLANT_IN = 6
 
 # energy_terms_kernel output, float64[N_TERMS]; the order of the metrics accumulator's energy
-# block (solartrack_tools.metrics: ACC_EFFORT, ACC_MECH, ACC_ELEC) and of Energy.msg.
+# block (solartrack_engine.metrics: ACC_EFFORT, ACC_MECH, ACC_ELEC) and of Energy.msg.
 T_EFFORT_SQ = 0     # 2: u^2 [N^2 m^2]
 T_MECH = 2          # 2: u qdot [W]
 T_ELEC = 4          # 2: supply power [W]
@@ -237,7 +237,7 @@ def advance_substeps_kernel(plant_p, chen_p, use_chen, x, plant_in, chen, dt_s, 
     Integrate the plant (and the Chen load) over one sample in ``substeps`` equal RK4 steps.
 
     For a plant too stiff for one RK4 step per sample (the paper's mount behind a
-    voltage-mode driver, solartrack_sim.board); the inputs are held over the sample. No wind:
+    voltage-mode driver, solartrack_sim.link.board); the inputs are held over the sample. No wind:
     its gust process is defined per sample.
 
     Returns

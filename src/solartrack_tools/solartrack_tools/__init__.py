@@ -1,6 +1,8 @@
 """
-Drive the solartrack workspace: the ``solartrack`` command, the offline engine and the report.
+The old home of the ``solartrack`` command, the engine, the report, the studies and the supervisor.
 
-The ``solartrack`` umbrella command lives in :mod:`solartrack_tools.cli`. This module imports
-nothing heavy, so ``solartrack --help`` stays fast.
+Deprecated: its contents moved to packages named after what they hold (docs/design.md, the
+package map). What is left are the old ``ros2 run solartrack_tools metrics|supervisor|
+solartrack`` names, kept for one release: each prints a deprecation line and runs the new
+executable. This package goes in the next release.
 """

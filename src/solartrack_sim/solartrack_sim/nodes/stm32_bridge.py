@@ -9,7 +9,7 @@ torques) and the latched ``/solartrack/reference_trajectory``; publishes ``/join
 (from the measured currents, duties and supply voltage), ``/diagnostics``, and, from a
 simulated board (the virtual board, the QEMU build), ``/solartrack/sim/ground_truth``; in
 lockstep ``/clock`` from the board's clock. The protocol is docs/protocol.md; the conversions
-are :mod:`solartrack_sim.bridge`.
+are :mod:`solartrack_sim.link.bridge`.
 
 - A thread owns the port: non-blocking reads (select), the decoder (bad frames counted and
   dropped), the handshake (INFO_REQUEST -> INFO, CONFIG -> CONFIG_ACK, SIM_RESET to the
@@ -44,10 +44,10 @@ from solartrack_node import diagnostics, qos, readiness, realtime
 from solartrack_node.params import declare, Param
 from solartrack_node.spin import run, settle_memory
 from solartrack_node.timing import TickStats
-from solartrack_sim import protocol as p
 from solartrack_sim import tick
 from solartrack_sim.actuator import ActuatorConfig
-from solartrack_sim.bridge import BridgeConfig, ClockMap, SpeedEstimator
+from solartrack_sim.link import protocol as p
+from solartrack_sim.link.bridge import BridgeConfig, ClockMap, SpeedEstimator
 from solartrack_sim.loop import validate_command
 from solartrack_sim.nodes.messages import (
     ClockWriter,

@@ -1,0 +1,1 @@
+"""The ``solartrack record``, ``solartrack play`` and ``solartrack bag`` subcommands."""

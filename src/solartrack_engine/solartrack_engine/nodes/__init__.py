@@ -1,0 +1,1 @@
+"""rclpy node shells of solartrack_engine (the metrics node)."""

@@ -1,0 +1,1 @@
+"""rclpy node shell of the supervisor and its message glue."""

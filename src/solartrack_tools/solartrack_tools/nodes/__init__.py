@@ -1,1 +1,0 @@
-"""rclpy node shells of solartrack_tools (the metrics node)."""
