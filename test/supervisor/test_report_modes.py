@@ -3,6 +3,7 @@
 import types
 
 import numpy as np
+from solartrack_bag import topics
 from solartrack_report import figures, series
 
 NS_PER_H = 3_600_000_000_000
@@ -12,7 +13,7 @@ class FakeRun:
     """A run with only the supervisor's mode topic, on an hours axis from 12:00."""
 
     def __init__(self, stamps_h, names):
-        self.topics = {series.TOPIC_MODE: types.SimpleNamespace(
+        self.topics = {topics.SUPERVISOR_MODE: types.SimpleNamespace(
             stamp_ns=np.array([round(h * NS_PER_H) for h in stamps_h], dtype=np.int64),
             fields={'mode_name': np.array(names)})}
 

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from solartrack_bag import topics
 from solartrack_control import layout as cl
 from solartrack_engine import engine as E
 from solartrack_engine import runbag
@@ -57,7 +58,7 @@ def test_every_topic_every_sample_with_the_engine_values(simulated):
     for topic in runbag.TOPICS:
         assert len(msgs[topic]) == n, topic
     t0 = E.assemble(sc).table.t0_ns
-    truth = msgs[runbag.TOPIC_TRUTH]
+    truth = msgs[topics.GROUND_TRUTH]
     t_ns = np.array([t for t, _ in truth])
     np.testing.assert_array_equal(t_ns, t0 + np.arange(n) * 1_000_000)
     stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in truth])
@@ -66,7 +67,7 @@ def test_every_topic_every_sample_with_the_engine_values(simulated):
                                   log[:, E.L_X:E.L_X + 2])
     np.testing.assert_array_equal(np.array([m.velocity for _, m in truth]),
                                   log[:, E.L_X + 2:E.L_X + 4])
-    joints = msgs[runbag.TOPIC_JOINTS]
+    joints = msgs[topics.JOINT_STATES]
     assert list(joints[0][1].name) == ['azimuth_joint', 'elevation_joint']
     np.testing.assert_array_equal(np.array([m.position for _, m in joints]),
                                   log[:, E.L_Q_MEAS:E.L_Q_MEAS + 2])
@@ -76,9 +77,9 @@ def test_every_topic_every_sample_with_the_engine_values(simulated):
     effort = np.array([m.effort for _, m in joints])
     np.testing.assert_array_equal(effort[0], [0.0, 0.0])
     np.testing.assert_array_equal(effort[1:], log[:-1, E.L_ACT:E.L_ACT + 2])
-    cmds = np.array([m.data for _, m in msgs[runbag.TOPIC_COMMANDS]])
+    cmds = np.array([m.data for _, m in msgs[topics.EFFORT_COMMANDS]])
     np.testing.assert_array_equal(cmds, log[:, E.L_CTRL + cl.OUT_EFFORT:E.L_CTRL + 2])
-    state = msgs[runbag.TOPIC_CONTROLLER]
+    state = msgs[topics.CONTROLLER_STATE]
     assert state[0][1].controller == 'aadrc'
     assert state[0][1].observer_gain_rows == 4 and state[0][1].lambda_hat_cols == 5
     np.testing.assert_array_equal([m.fault for _, m in state],
@@ -89,7 +90,7 @@ def test_every_topic_every_sample_with_the_engine_values(simulated):
     np.testing.assert_array_equal(
         np.array([m.observer_gain for _, m in state]),
         log[:, E.L_CTRL + cl.OUT_OBSERVER_GAIN:E.L_CTRL + cl.OUT_OBSERVER_GAIN + 8])
-    sun = msgs[runbag.TOPIC_SUN]
+    sun = msgs[topics.SUN_REFERENCE]
     np.testing.assert_array_equal(np.array([m.q_ref_rad for _, m in sun]),
                                   log[:, E.L_REF:E.L_REF + 2])
     assert all(m.sun_up for _, m in sun)   # noon on day 93
@@ -99,12 +100,12 @@ def test_every_topic_every_sample_with_the_engine_values(simulated):
 def test_last_metrics_and_energy_messages_are_the_run_totals(simulated):
     sc, log, bag_dir, summary = simulated
     msgs = _read_all(bag_dir)
-    last = msgs[runbag.TOPIC_METRICS][-1][1]
+    last = msgs[topics.METRICS][-1][1]
     assert last.samples == sc.n_steps
     assert last.duration_s == pytest.approx(6.0, rel=1e-12)
     np.testing.assert_allclose(last.error_rms_rad, summary['error_rms_rad'], rtol=1e-12)
     np.testing.assert_allclose(last.error_max_abs_rad, summary['error_max_abs_rad'], rtol=0)
-    energy = msgs[runbag.TOPIC_ENERGY]
+    energy = msgs[topics.ENERGY]
     np.testing.assert_allclose(energy[-1][1].electrical_energy_j,
                                summary['electrical_energy_j'], rtol=1e-12)
     # The accumulated control effort is the sum of the instantaneous u^2 over the samples.
@@ -142,9 +143,9 @@ def test_same_seed_same_bag_contents(tmp_path):
     b = read_bag(tmp_path / 'b')
     for topic in runbag.TOPICS:
         np.testing.assert_array_equal(a[topic].t_ns, b[topic].t_ns)
-    np.testing.assert_array_equal(a[runbag.TOPIC_JOINTS].position,
-                                  b[runbag.TOPIC_JOINTS].position)
-    np.testing.assert_array_equal(a[runbag.TOPIC_TRUTH].velocity, b[runbag.TOPIC_TRUTH].velocity)
+    np.testing.assert_array_equal(a[topics.JOINT_STATES].position,
+                                  b[topics.JOINT_STATES].position)
+    np.testing.assert_array_equal(a[topics.GROUND_TRUTH].velocity, b[topics.GROUND_TRUTH].velocity)
 
 
 def test_cli_runs_in_parallel(tmp_path):
@@ -228,12 +229,12 @@ def test_config_file_with_overrides_and_per_topic_rates(tmp_path, capsys):
     from solartrack_bag import read_bag
 
     bag = read_bag(tmp_path / 'b' / 'pid-undisturbed')
-    assert len(bag[runbag.TOPIC_TRUTH].t_ns) == 60000          # every 1 ms sample
-    assert len(bag[runbag.TOPIC_JOINTS].t_ns) == 121           # 2 Hz and the last sample
-    np.testing.assert_array_equal(bag[runbag.TOPIC_JOINTS].t_ns,
-                                  bag[runbag.TOPIC_TRUTH].t_ns[list(range(0, 60000, 500))
+    assert len(bag[topics.GROUND_TRUTH].t_ns) == 60000          # every 1 ms sample
+    assert len(bag[topics.JOINT_STATES].t_ns) == 121           # 2 Hz and the last sample
+    np.testing.assert_array_equal(bag[topics.JOINT_STATES].t_ns,
+                                  bag[topics.GROUND_TRUTH].t_ns[list(range(0, 60000, 500))
                                                                + [59999]])
-    assert bag[runbag.TOPIC_METRICS].samples[-1] == 60000
+    assert bag[topics.METRICS].samples[-1] == 60000
 
 
 @pytest.mark.parametrize('text,name', [

@@ -1,9 +1,35 @@
-"""Field validators shared by the configuration dataclasses (raise ConfigError)."""
+"""Field validators of the configuration dataclasses (ConfigError), and the start pose check."""
 
 import math
 
 import numpy as np
-from solartrack_control.errors import ConfigError
+from solartrack_control.errors import ConfigError, MeasurementError
+
+
+def start_pose(q_meas_rad):
+    """
+    Return the measured start pose of a controller's ``init_state`` as float64[2].
+
+    Parameters
+    ----------
+    q_meas_rad : sequence of float
+        Measured joint positions. [rad]
+
+    Returns
+    -------
+    numpy.ndarray
+        float64[2].
+
+    Raises
+    ------
+    MeasurementError
+        If the measurement is not two finite numbers.
+
+    """
+    q = np.asarray(q_meas_rad, dtype=float).reshape(-1)
+    if q.shape != (2,) or not np.all(np.isfinite(q)):
+        raise MeasurementError(f'q_meas_rad={q_meas_rad!r} must be two finite numbers')
+    return q
 
 
 def finite(name, value):

@@ -35,7 +35,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 from solartrack_control import _checks, gains, layout, windowed_ls
-from solartrack_control.errors import ConfigError, GainError, MeasurementError
+from solartrack_control.errors import ConfigError, GainError
 from solartrack_control.model import (
     inertia,
     MODEL_DAMPING,
@@ -635,9 +635,7 @@ def init_state(config, q_meas_rad):
         If the measurement is not two finite numbers.
 
     """
-    q = np.asarray(q_meas_rad, dtype=float).reshape(-1)
-    if q.shape != (2,) or not np.all(np.isfinite(q)):
-        raise MeasurementError(f'q_meas_rad={q_meas_rad!r} must be two finite numbers')
+    q = _checks.start_pose(q_meas_rad)
     state = np.zeros(config.state_size())
     state[ST_X_HAT:ST_X_HAT + 2] = q
     s_plus = config.s_plus()

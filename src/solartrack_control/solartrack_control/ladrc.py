@@ -27,7 +27,7 @@ from typing import ClassVar
 import numpy as np
 from solartrack_control import _checks, gains, layout
 from solartrack_control.adaptive import _check_decoupled_gain
-from solartrack_control.errors import ConfigError, GainError, MeasurementError
+from solartrack_control.errors import ConfigError, GainError
 from solartrack_control.model import inertia, N_MODEL_PARAMS, NominalModel, U_MAX_DEFAULT_NM
 from solartrack_ephemeris import jit
 
@@ -312,9 +312,7 @@ def init_state(config, q_meas_rad):
         float64[7].
 
     """
-    q = np.asarray(q_meas_rad, dtype=float).reshape(-1)
-    if q.shape != (2,) or not np.all(np.isfinite(q)):
-        raise MeasurementError(f'q_meas_rad={q_meas_rad!r} must be two finite numbers')
+    q = _checks.start_pose(q_meas_rad)
     state = np.zeros(N_STATE)
     state[ST_X_HAT:ST_X_HAT + 2] = q
     return state

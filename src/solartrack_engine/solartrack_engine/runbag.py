@@ -27,19 +27,10 @@ from solartrack_engine import metrics as mt
 from solartrack_ephemeris import layout as el
 from solartrack_sim import actuator as sa
 
-TOPIC_SUN = topics.SUN_REFERENCE
-TOPIC_JOINTS = topics.JOINT_STATES
-TOPIC_COMMANDS = topics.EFFORT_COMMANDS
-TOPIC_CONTROLLER = topics.CONTROLLER_STATE
-TOPIC_ENERGY = topics.ENERGY
-TOPIC_METRICS = topics.METRICS
-TOPIC_METRICS_SETTLED = topics.METRICS_SETTLED
-TOPIC_TRUTH = topics.GROUND_TRUTH
-
 #: Topics of an offline run (no /diagnostics: the engine's faults are in the run summary).
 TOPICS = {topic: topics.TOPIC_TYPES[topic] for topic in (
-    TOPIC_SUN, TOPIC_JOINTS, TOPIC_COMMANDS, TOPIC_CONTROLLER, TOPIC_ENERGY, TOPIC_METRICS,
-    TOPIC_METRICS_SETTLED, TOPIC_TRUTH)}
+    topics.SUN_REFERENCE, topics.JOINT_STATES, topics.EFFORT_COMMANDS, topics.CONTROLLER_STATE,
+    topics.ENERGY, topics.METRICS, topics.METRICS_SETTLED, topics.GROUND_TRUTH)}
 
 
 def software_version():
@@ -224,7 +215,7 @@ def encode_rows(assembly, rows, t0_ns, dt_ns):
     lam = ctl[:, cl.OUT_LAMBDA_HAT:cl.OUT_LAMBDA_HAT + 2 * n_cols]
     algorithm = el.ALGORITHM_IDS[assembly.scenario.algorithm]
     out = {
-        TOPIC_SUN: encode_sun_reference(
+        topics.SUN_REFERENCE: encode_sun_reference(
             t_ns, azimuth_rad=sun[:, el.SUN_OUT_AZIMUTH],
             elevation_rad=sun[:, el.SUN_OUT_ELEVATION],
             q_ref_rad=ref[:, el.OUT_Q], qd_ref_rad_s=ref[:, el.OUT_QD],
@@ -233,11 +224,11 @@ def encode_rows(assembly, rows, t0_ns, dt_ns):
         # What the sensors measure at t_k: quantised angles, no velocity sensor, the torque
         # applied over the sample before (the graph's plant publishes this before it has the
         # command of t_k).
-        TOPIC_JOINTS: encode_joint_state(
+        topics.JOINT_STATES: encode_joint_state(
             t_ns, position=rows[:, E.L_Q_MEAS:E.L_Q_MEAS + 2], velocity=None,
             effort=rows[:, E.L_TAU_PREV:E.L_TAU_PREV + 2]),
-        TOPIC_COMMANDS: encode_float64_multi_array(ctl[:, cl.OUT_EFFORT_SL]),
-        TOPIC_CONTROLLER: encode_controller_state(
+        topics.EFFORT_COMMANDS: encode_float64_multi_array(ctl[:, cl.OUT_EFFORT_SL]),
+        topics.CONTROLLER_STATE: encode_controller_state(
             t_ns, controller=assembly.scenario.controller, q_ref_rad=ref[:, el.OUT_Q],
             q_meas_rad=rows[:, E.L_Q_MEAS:E.L_Q_MEAS + 2],
             tracking_error_rad=ctl[:, cl.OUT_TRACKING_ERROR_SL],
@@ -248,17 +239,17 @@ def encode_rows(assembly, rows, t0_ns, dt_ns):
             observer_gain=gain if n_rows else None, lambda_hat=lam if n_cols else None,
             gram_condition_number=ctl[:, cl.OUT_GRAM_COND], fault=ctl[:, cl.OUT_FAULT] > 0.5,
             compute_time_s=np.nan),
-        TOPIC_ENERGY: encode_energy(
+        topics.ENERGY: encode_energy(
             t_ns, effort_squared_nm2=tau * tau, mechanical_power_w=tau * x[:, 2:4],
             electrical_power_w=act[:, sa.OUT_P_SUPPLY:sa.OUT_P_SUPPLY + 2],
             control_effort_nm2_s=m.control_effort_nm2_s,
             mechanical_energy_j=m.mechanical_energy_j,
             electrical_energy_j=m.electrical_energy_j),
-        TOPIC_METRICS: _metrics(t_ns, m, rows[:, E.L_LOSS]),
+        topics.METRICS: _metrics(t_ns, m, rows[:, E.L_LOSS]),
         # The same from the scenario's settle_s on (NaN before: nothing integrated yet).
-        TOPIC_METRICS_SETTLED: _metrics(t_ns, m_settled, rows[:, E.L_LOSS + 1]),
+        topics.METRICS_SETTLED: _metrics(t_ns, m_settled, rows[:, E.L_LOSS + 1]),
         # Simulation only: true angle and rate, and the torque applied over the next sample.
-        TOPIC_TRUTH: encode_joint_state(t_ns, position=x[:, 0:2], velocity=x[:, 2:4],
+        topics.GROUND_TRUTH: encode_joint_state(t_ns, position=x[:, 0:2], velocity=x[:, 2:4],
                                         effort=act[:, sa.OUT_TAU_DRIVE:sa.OUT_TAU_DRIVE + 2]),
     }
     return {topic: (t_ns, payload) for topic, payload in out.items()}

@@ -10,6 +10,7 @@ import dataclasses
 from pathlib import Path
 import time
 
+from solartrack_bag import topics
 from solartrack_report import figures as F
 from solartrack_report import runs as R
 from solartrack_report import table as T
@@ -186,7 +187,7 @@ def build_report(paths, out_dir, title='solartrack controller comparison', dpi=1
         row, missing = T.metrics_row(run)
         report.rows.append(row)
         for topic in missing:
-            columns = 'tracking and estimation' if topic == R.TOPIC_METRICS else 'energy'
+            columns = 'tracking and estimation' if topic == topics.METRICS else 'energy'
             fail(f'{run.path}: no {topic}: the {columns} columns of the metrics table are n/a')
 
     t1 = time.perf_counter()

@@ -11,11 +11,11 @@ import datetime
 import html
 import json
 
+from solartrack_bag import topics
 from solartrack_report import table as T
-from solartrack_report.runs import TOPIC_ENERGY, TOPIC_METRICS
 
 METRICS_NOTE = (
-    f'Every number comes from the last {TOPIC_METRICS} and {TOPIC_ENERGY} message of the bag. '
+    f'Every number comes from the last {topics.METRICS} and {topics.ENERGY} message of the bag. '
     'The producer (the offline engine) integrates these metrics at every control sample '
     "(1 ms), not from the logged samples, so they do not depend on the bag's log rate; they "
     'cover the run up to the time of that last message. e1, e2: tracking error q - q* of the '

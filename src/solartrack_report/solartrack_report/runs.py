@@ -15,19 +15,10 @@ import warnings
 import numpy as np
 from solartrack_bag import topics
 
-TOPIC_SUN = topics.SUN_REFERENCE
-TOPIC_JOINTS = topics.JOINT_STATES
-TOPIC_COMMANDS = topics.EFFORT_COMMANDS
-TOPIC_CONTROLLER = topics.CONTROLLER_STATE
-TOPIC_ENERGY = topics.ENERGY
-TOPIC_METRICS = topics.METRICS
-TOPIC_METRICS_SETTLED = topics.METRICS_SETTLED
-TOPIC_TRUTH = topics.GROUND_TRUTH
-TOPIC_MODE = topics.SUPERVISOR_MODE
-
 #: Topics the report may read, in the order they are asked for.
-REPORT_TOPICS = (TOPIC_TRUTH, TOPIC_SUN, TOPIC_CONTROLLER, TOPIC_COMMANDS, TOPIC_ENERGY,
-                 TOPIC_METRICS, TOPIC_METRICS_SETTLED, TOPIC_JOINTS, TOPIC_MODE)
+REPORT_TOPICS = (topics.GROUND_TRUTH, topics.SUN_REFERENCE, topics.CONTROLLER_STATE,
+                 topics.EFFORT_COMMANDS, topics.ENERGY, topics.METRICS, topics.METRICS_SETTLED,
+                 topics.JOINT_STATES, topics.SUPERVISOR_MODE)
 
 #: Joint names of JointState messages, in axis order (0 = azimuth, 1 = elevation).
 JOINT_NAMES = ('azimuth_joint', 'elevation_joint')
@@ -254,10 +245,11 @@ def wanted_topics(counts):
 
     """
     present = {topic for topic, count in counts.items() if count > 0}
-    wanted = [topic for topic in REPORT_TOPICS if topic in present and topic != TOPIC_JOINTS]
-    if TOPIC_JOINTS in present and TOPIC_CONTROLLER not in present and \
-            not {TOPIC_TRUTH, TOPIC_SUN} <= present:
-        wanted.append(TOPIC_JOINTS)
+    wanted = [topic for topic in REPORT_TOPICS
+              if topic in present and topic != topics.JOINT_STATES]
+    if topics.JOINT_STATES in present and topics.CONTROLLER_STATE not in present and \
+            not {topics.GROUND_TRUTH, topics.SUN_REFERENCE} <= present:
+        wanted.append(topics.JOINT_STATES)
     return wanted
 
 
@@ -314,7 +306,7 @@ def load_run(path):
     truncated = any(kind == 'truncated' for kind, _ in run_warnings.values())
     data_lost = any(kind == 'data' for kind, _ in run_warnings.values())
     truncated |= bool(info.truncated)
-    for topic in (TOPIC_TRUTH, TOPIC_JOINTS):
+    for topic in (topics.GROUND_TRUTH, topics.JOINT_STATES):
         if topic in data:
             data[topic] = _reorder_joints(data[topic])
     metadata = info.run_metadata if isinstance(info.run_metadata, dict) else {}

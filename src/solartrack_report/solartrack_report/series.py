@@ -9,16 +9,7 @@ the figures, at the human edge.
 from typing import NamedTuple
 
 import numpy as np
-from solartrack_report.runs import (
-    TOPIC_COMMANDS,
-    TOPIC_CONTROLLER,
-    TOPIC_ENERGY,
-    TOPIC_JOINTS,
-    TOPIC_METRICS,
-    TOPIC_MODE,
-    TOPIC_SUN,
-    TOPIC_TRUTH,
-)
+from solartrack_bag import topics
 
 #: Names of the observer's state rows, per ControllerState.msg: 4 rows for AADRC and ASSC,
 #: 6 for the LADRC extended state observer.
@@ -120,26 +111,27 @@ def tracking_error(run):
         If none of the three sources is in the bag.
 
     """
-    if run.has(TOPIC_TRUTH) and run.has(TOPIC_SUN):
-        truth, sun = run.topics[TOPIC_TRUTH], run.topics[TOPIC_SUN]
-        q = _pair(truth, 'position', TOPIC_TRUTH)
-        q_ref = _at_times(truth.t_ns, sun.t_ns, _pair(sun, 'q_ref_rad', TOPIC_SUN))
+    if run.has(topics.GROUND_TRUTH) and run.has(topics.SUN_REFERENCE):
+        truth, sun = run.topics[topics.GROUND_TRUTH], run.topics[topics.SUN_REFERENCE]
+        q = _pair(truth, 'position', topics.GROUND_TRUTH)
+        q_ref = _at_times(truth.t_ns, sun.t_ns, _pair(sun, 'q_ref_rad', topics.SUN_REFERENCE))
         return Series(run.hours(truth.t_ns), wrap_rad(q - q_ref), 'true error',
-                      f'{TOPIC_TRUTH} position - {TOPIC_SUN} q_ref_rad')
-    if run.has(TOPIC_CONTROLLER):
-        state = run.topics[TOPIC_CONTROLLER]
+                      f'{topics.GROUND_TRUTH} position - {topics.SUN_REFERENCE} q_ref_rad')
+    if run.has(topics.CONTROLLER_STATE):
+        state = run.topics[topics.CONTROLLER_STATE]
         return Series(run.hours(state.t_ns),
-                      wrap_rad(_pair(state, 'tracking_error_rad', TOPIC_CONTROLLER)),
-                      'measured error', f'{TOPIC_CONTROLLER} tracking_error_rad')
-    if run.has(TOPIC_JOINTS) and run.has(TOPIC_SUN):
-        joints, sun = run.topics[TOPIC_JOINTS], run.topics[TOPIC_SUN]
-        q = _pair(joints, 'position', TOPIC_JOINTS)
-        q_ref = _at_times(joints.t_ns, sun.t_ns, _pair(sun, 'q_ref_rad', TOPIC_SUN))
+                      wrap_rad(_pair(state, 'tracking_error_rad', topics.CONTROLLER_STATE)),
+                      'measured error', f'{topics.CONTROLLER_STATE} tracking_error_rad')
+    if run.has(topics.JOINT_STATES) and run.has(topics.SUN_REFERENCE):
+        joints, sun = run.topics[topics.JOINT_STATES], run.topics[topics.SUN_REFERENCE]
+        q = _pair(joints, 'position', topics.JOINT_STATES)
+        q_ref = _at_times(joints.t_ns, sun.t_ns, _pair(sun, 'q_ref_rad', topics.SUN_REFERENCE))
         return Series(run.hours(joints.t_ns), wrap_rad(q - q_ref), 'measured error',
-                      f'{TOPIC_JOINTS} position - {TOPIC_SUN} q_ref_rad')
-    raise MissingData(f'no {TOPIC_TRUTH} + {TOPIC_SUN}, no {TOPIC_CONTROLLER} and no '
-                      f'{TOPIC_JOINTS} + {TOPIC_SUN}',
-                      (TOPIC_TRUTH, TOPIC_CONTROLLER, TOPIC_JOINTS))
+                      f'{topics.JOINT_STATES} position - {topics.SUN_REFERENCE} q_ref_rad')
+    raise MissingData(f'no {topics.GROUND_TRUTH} + {topics.SUN_REFERENCE}, no '
+                      f'{topics.CONTROLLER_STATE} and no {topics.JOINT_STATES} + '
+                      f'{topics.SUN_REFERENCE}',
+                      (topics.GROUND_TRUTH, topics.CONTROLLER_STATE, topics.JOINT_STATES))
 
 
 def control_input(run):
@@ -163,16 +155,16 @@ def control_input(run):
         If neither topic is in the bag.
 
     """
-    if run.has(TOPIC_CONTROLLER):
-        state = run.topics[TOPIC_CONTROLLER]
-        return Series(run.hours(state.t_ns), _pair(state, 'effort_nm', TOPIC_CONTROLLER),
-                      '', f'{TOPIC_CONTROLLER} effort_nm')
-    if run.has(TOPIC_COMMANDS):
-        commands = run.topics[TOPIC_COMMANDS]
-        return Series(run.hours(commands.t_ns), _pair(commands, 'data', TOPIC_COMMANDS),
-                      '', f'{TOPIC_COMMANDS} data')
-    raise MissingData(f'no {TOPIC_CONTROLLER} and no {TOPIC_COMMANDS}',
-                      (TOPIC_CONTROLLER, TOPIC_COMMANDS))
+    if run.has(topics.CONTROLLER_STATE):
+        state = run.topics[topics.CONTROLLER_STATE]
+        return Series(run.hours(state.t_ns), _pair(state, 'effort_nm', topics.CONTROLLER_STATE),
+                      '', f'{topics.CONTROLLER_STATE} effort_nm')
+    if run.has(topics.EFFORT_COMMANDS):
+        commands = run.topics[topics.EFFORT_COMMANDS]
+        return Series(run.hours(commands.t_ns), _pair(commands, 'data', topics.EFFORT_COMMANDS),
+                      '', f'{topics.EFFORT_COMMANDS} data')
+    raise MissingData(f'no {topics.CONTROLLER_STATE} and no {topics.EFFORT_COMMANDS}',
+                      (topics.CONTROLLER_STATE, topics.EFFORT_COMMANDS))
 
 
 def energy(run):
@@ -197,16 +189,16 @@ def energy(run):
         If the bag has no ``/solartrack/energy``.
 
     """
-    if not run.has(TOPIC_ENERGY):
-        raise MissingData(f'no {TOPIC_ENERGY}', (TOPIC_ENERGY,))
-    data = run.topics[TOPIC_ENERGY]
+    if not run.has(topics.ENERGY):
+        raise MissingData(f'no {topics.ENERGY}', (topics.ENERGY,))
+    data = run.topics[topics.ENERGY]
     t_h = run.hours(data.t_ns)
-    return (Series(t_h, _pair(data, 'control_effort_nm2_s', TOPIC_ENERGY), '',
-                   f'{TOPIC_ENERGY} control_effort_nm2_s'),
-            Series(t_h, _pair(data, 'mechanical_energy_j', TOPIC_ENERGY), '',
-                   f'{TOPIC_ENERGY} mechanical_energy_j'),
-            Series(t_h, _pair(data, 'electrical_energy_j', TOPIC_ENERGY), '',
-                   f'{TOPIC_ENERGY} electrical_energy_j'))
+    return (Series(t_h, _pair(data, 'control_effort_nm2_s', topics.ENERGY), '',
+                   f'{topics.ENERGY} control_effort_nm2_s'),
+            Series(t_h, _pair(data, 'mechanical_energy_j', topics.ENERGY), '',
+                   f'{topics.ENERGY} mechanical_energy_j'),
+            Series(t_h, _pair(data, 'electrical_energy_j', topics.ENERGY), '',
+                   f'{topics.ENERGY} electrical_energy_j'))
 
 
 def estimation_index(run):
@@ -229,16 +221,16 @@ def estimation_index(run):
         If the bag has no ``/solartrack/metrics``.
 
     """
-    if not run.has(TOPIC_METRICS):
-        raise MissingData(f'no {TOPIC_METRICS}', (TOPIC_METRICS,))
-    data = run.topics[TOPIC_METRICS]
+    if not run.has(topics.METRICS):
+        raise MissingData(f'no {topics.METRICS}', (topics.METRICS,))
+    data = run.topics[topics.METRICS]
     try:
         values = np.asarray(data['estimation_index'], dtype=np.float64)
     except (KeyError, ValueError, TypeError):
-        raise MissingData(f'{TOPIC_METRICS} has no usable field estimation_index',
-                          (TOPIC_METRICS,)) from None
+        raise MissingData(f'{topics.METRICS} has no usable field estimation_index',
+                          (topics.METRICS,)) from None
     return Series(run.hours(data.t_ns), values, '',
-                  f'{TOPIC_METRICS} estimation_index')
+                  f'{topics.METRICS} estimation_index')
 
 
 def observer_gains(run):
@@ -264,14 +256,14 @@ def observer_gains(run):
         If the bag has no ``/solartrack/controller_state``.
 
     """
-    if not run.has(TOPIC_CONTROLLER):
-        raise MissingData(f'no {TOPIC_CONTROLLER}', (TOPIC_CONTROLLER,))
-    data = run.topics[TOPIC_CONTROLLER]
+    if not run.has(topics.CONTROLLER_STATE):
+        raise MissingData(f'no {topics.CONTROLLER_STATE}', (topics.CONTROLLER_STATE,))
+    data = run.topics[topics.CONTROLLER_STATE]
     try:
         flat = data['observer_gain']
     except KeyError:
-        raise MissingData(f'{TOPIC_CONTROLLER} has no field observer_gain',
-                          (TOPIC_CONTROLLER,)) from None
+        raise MissingData(f'{topics.CONTROLLER_STATE} has no field observer_gain',
+                          (topics.CONTROLLER_STATE,)) from None
     n = len(data)
     if flat.dtype != object:
         flat = np.asarray(flat, dtype=np.float64).reshape(n, -1)
@@ -288,7 +280,7 @@ def observer_gains(run):
         values = np.full((n, rows, 2), np.nan)
         for k, (item, count) in enumerate(zip(flat, lengths)):
             values[k, :count] = np.asarray(item[:2 * count], dtype=np.float64).reshape(count, 2)
-    return Series(run.hours(data.t_ns), values, '', f'{TOPIC_CONTROLLER} observer_gain')
+    return Series(run.hours(data.t_ns), values, '', f'{topics.CONTROLLER_STATE} observer_gain')
 
 
 def mode_intervals(run):
@@ -306,9 +298,9 @@ def mode_intervals(run):
         ``(start_h, end_h, mode_name)``, the last one open (``end_h`` infinite). [h]
 
     """
-    if not run.has(TOPIC_MODE):
+    if not run.has(topics.SUPERVISOR_MODE):
         return []
-    data = run.topics[TOPIC_MODE]
+    data = run.topics[topics.SUPERVISOR_MODE]
     starts = run.hours(data.stamp_ns)
     names = [str(n) for n in data.fields['mode_name']]
     ends = list(starts[1:]) + [np.inf]

@@ -11,7 +11,7 @@ that last message.
 
 import math
 
-from solartrack_report.runs import TOPIC_ENERGY, TOPIC_METRICS, TOPIC_METRICS_SETTLED
+from solartrack_bag import topics
 
 J_PER_WH = 3600.0
 
@@ -46,10 +46,10 @@ ID_COLUMNS = (('label', 'run'), ('case', 'case'), ('bag', 'bag'))
 
 #: Columns filled from each topic.
 TOPIC_COLUMNS = {
-    TOPIC_METRICS: ('error_rms_az_deg', 'error_rms_el_deg', 'error_max_az_deg',
+    topics.METRICS: ('error_rms_az_deg', 'error_rms_el_deg', 'error_max_az_deg',
                     'error_max_el_deg', 'pointing_rms_deg', 'pointing_max_deg',
                     'estimation_index', 'dni_loss_wh_m2', 'samples', 'duration_s'),
-    TOPIC_ENERGY: ('effort_az_nm2s', 'effort_el_nm2s', 'mechanical_az_j', 'mechanical_el_j',
+    topics.ENERGY: ('effort_az_nm2s', 'effort_el_nm2s', 'mechanical_az_j', 'mechanical_el_j',
                    'electrical_az_wh', 'electrical_el_wh', 'electrical_total_wh'),
 }
 
@@ -88,8 +88,8 @@ def metrics_row(run):
     row = {'label': run.display, 'case': run.case, 'bag': str(run.path)}
     row.update(dict.fromkeys(key for key, *_ in COLUMNS))
     missing = []
-    if run.has(TOPIC_METRICS):
-        m = run.topics[TOPIC_METRICS]
+    if run.has(topics.METRICS):
+        m = run.topics[topics.METRICS]
         rms, mx = _last(m, 'error_rms_rad'), _last(m, 'error_max_abs_rad')
         row.update({
             'error_rms_az_deg': _number(math.degrees(rms[0])),
@@ -104,11 +104,11 @@ def metrics_row(run):
             'duration_s': _number(_last(m, 'duration_s')),
         })
     else:
-        missing.append(TOPIC_METRICS)
-    if run.has(TOPIC_METRICS_SETTLED):
+        missing.append(topics.METRICS)
+    if run.has(topics.METRICS_SETTLED):
         # Optional (only the offline engine writes it): the metrics after the start-up
         # transient; an absent topic leaves the columns empty without a message.
-        m = run.topics[TOPIC_METRICS_SETTLED]
+        m = run.topics[topics.METRICS_SETTLED]
         rms, mx = _last(m, 'error_rms_rad'), _last(m, 'error_max_abs_rad')
         row.update({
             'settled_rms_az_deg': _number(math.degrees(rms[0])),
@@ -117,8 +117,8 @@ def metrics_row(run):
             'settled_max_el_deg': _number(math.degrees(mx[1])),
             'settled_dni_loss_wh_m2': _loss(m),
         })
-    if run.has(TOPIC_ENERGY):
-        e = run.topics[TOPIC_ENERGY]
+    if run.has(topics.ENERGY):
+        e = run.topics[topics.ENERGY]
         effort, mech = _last(e, 'control_effort_nm2_s'), _last(e, 'mechanical_energy_j')
         elec = _last(e, 'electrical_energy_j')
         row.update({
@@ -129,7 +129,7 @@ def metrics_row(run):
             'electrical_total_wh': _number((elec[0] + elec[1]) / J_PER_WH),
         })
     else:
-        missing.append(TOPIC_ENERGY)
+        missing.append(topics.ENERGY)
     return row, missing
 
 
