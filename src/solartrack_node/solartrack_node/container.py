@@ -21,7 +21,7 @@ import traceback
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 from solartrack_node import dds
-from solartrack_node.spin import apply_realtime, make_executor, settle_memory
+from solartrack_node.spin import apply_realtime, make_executor, settle_memory, shut_down
 
 
 def _factory(spec):
@@ -72,13 +72,7 @@ def run(specs, args=None):
             nodes[0].get_logger().fatal(f'unhandled error, stopping:\n{traceback.format_exc()}')
             status = 1
         for node in nodes:
-            try:
-                if hasattr(node, 'shutdown'):
-                    node.shutdown()
-            except Exception:
-                node.get_logger().error(f'error while shutting down:\n{traceback.format_exc()}')
-                status = status or 1
-            status = status or int(getattr(node, 'exit_code', 0))
+            status = shut_down(node, status)
         return status
     finally:
         for node in nodes:

@@ -156,14 +156,9 @@ def run(node_factory, args=None, executable=None):
             while time.monotonic() < deadline and node.idle_s() < drain_s and rclpy.ok():
                 executor.spin_once(timeout_sec=0.01)
                 poll()
-        try:
-            if hasattr(node, 'shutdown'):
-                node.shutdown()
-        except Exception:
-            node.get_logger().error(f'error while shutting down:\n{traceback.format_exc()}')
-            status = status or 1
+        status = shut_down(node, status)
         executor.remove_node(node)
-        return status or int(getattr(node, 'exit_code', 0))
+        return status
     finally:
         if node is not None:
             node.destroy_node()
@@ -173,6 +168,71 @@ def run(node_factory, args=None, executable=None):
         # the default handlers back, and a SIGINT then ends the process with status -2.
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, signal.SIG_IGN)
+
+
+def shut_down(node, status):
+    """
+    Call a node's ``shutdown()``; return the process status that follows.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node; ``shutdown()`` and ``exit_code`` are optional.
+    status : int
+        The status so far (non-zero after an error in a callback).
+
+    Returns
+    -------
+    int
+        ``status`` if non-zero, else 1 if ``shutdown()`` raised (its traceback is logged),
+        else the node's ``exit_code`` (0 when it has none).
+
+    """
+    try:
+        if hasattr(node, 'shutdown'):
+            node.shutdown()
+    except Exception:
+        node.get_logger().error(f'error while shutting down:\n{traceback.format_exc()}')
+        status = status or 1
+    return status or int(getattr(node, 'exit_code', 0))
+
+
+def start_loop_thread(node, loop, name, what):
+    """
+    Start a node's own loop thread; an exception in it stops the node with status 1, loudly.
+
+    The plant's 1 kHz loop and the STM32 bridge's serial thread run beside the executor. An
+    exception there would end the thread silently and leave the node spinning without its
+    loop: instead its traceback is logged as FATAL, ``node.exit_code`` becomes 1 and
+    ``node.finished`` True, which :func:`run` turns into the process's exit.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node; it has ``exit_code`` and ``finished`` attributes.
+    loop : callable
+        The thread's body.
+    name : str
+        The thread's name.
+    what : str
+        What failed, for the log line (``'the 1 kHz loop'``).
+
+    Returns
+    -------
+    threading.Thread
+        The started (daemon) thread.
+
+    """
+    def body():
+        try:
+            loop()
+        except Exception:
+            node.get_logger().fatal(f'{what} failed, stopping:\n{traceback.format_exc()}')
+            node.exit_code = 1
+            node.finished = True
+    thread = threading.Thread(target=body, name=name, daemon=True)
+    thread.start()
+    return thread
 
 
 def apply_realtime(nodes):

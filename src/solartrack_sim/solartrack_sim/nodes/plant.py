@@ -34,7 +34,7 @@ from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import Energy, WindSpeed
 from solartrack_node import diagnostics, qos, readiness, realtime
 from solartrack_node.params import declare, Param
-from solartrack_node.spin import run, settle_memory
+from solartrack_node.spin import run, settle_memory, start_loop_thread
 from solartrack_node.timing import TickStats
 from solartrack_sim import cases, wind
 from solartrack_sim.errors import SimError
@@ -223,9 +223,8 @@ class PlantNode(Node):
         self.first_timer.cancel()
         # The executor thread takes commands; hand the GIL over quickly to the 1 kHz loop.
         sys.setswitchinterval(2e-4)
-        self.thread = threading.Thread(target=self.realtime_loop, name='plant-1kHz',
-                                       daemon=True)
-        self.thread.start()
+        self.thread = start_loop_thread(self, self.realtime_loop, 'plant-1kHz',
+                                        'the 1 kHz loop')
 
     def send(self, publisher, data):
         """Publish a loop message, waiting while a slow reader is full (qos.publish_waiting)."""
@@ -330,17 +329,6 @@ class PlantNode(Node):
 
     # ------------------------------------------------------------------ realtime
     def realtime_loop(self):
-        """Run the 1 kHz loop; an error in it stops the node with status 1, loudly."""
-        try:
-            self._realtime_loop()
-        except Exception:
-            import traceback
-            self.get_logger().fatal(f'the 1 kHz loop failed, stopping:\n'
-                                    f'{traceback.format_exc()}')
-            self.exit_code = 1
-            self.finished = True
-
-    def _realtime_loop(self):
         """Step on absolute deadlines of the wall clock; catch up after a stall."""
         timeout_ns = int(self.values['command_timeout_s'] * 1e9)
         wall_to_mono = time.monotonic_ns() - time.time_ns()

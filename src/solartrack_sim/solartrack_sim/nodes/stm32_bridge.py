@@ -42,7 +42,7 @@ from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import Energy
 from solartrack_node import diagnostics, qos, readiness, realtime
 from solartrack_node.params import declare, Param
-from solartrack_node.spin import run, settle_memory
+from solartrack_node.spin import run, settle_memory, start_loop_thread
 from solartrack_node.timing import TickStats
 from solartrack_sim import tick
 from solartrack_sim.actuator import ActuatorConfig
@@ -250,8 +250,7 @@ class Stm32BridgeNode(Node):
             # quickly (as the realtime plant node does).
             import sys
             sys.setswitchinterval(2e-4)
-        self.thread = threading.Thread(target=self.io_loop, name='stm32-serial', daemon=True)
-        self.thread.start()
+        self.thread = start_loop_thread(self, self.io_loop, 'stm32-serial', 'the serial thread')
         self.get_logger().info(f'bridge on {v["port"]} ({v["mode"]}), homing {v["homing"]}')
 
     # ------------------------------------------------------------------ the reference
@@ -335,17 +334,7 @@ class Stm32BridgeNode(Node):
         return True
 
     def io_loop(self):
-        """Own the port: read, decode, dispatch; reconnect; an error stops the node loudly."""
-        try:
-            self._io_loop()
-        except Exception:
-            import traceback
-            self.get_logger().fatal(f'the serial thread failed, stopping:\n'
-                                    f'{traceback.format_exc()}')
-            self.exit_code = 1
-            self.finished = True
-
-    def _io_loop(self):
+        """Own the port: read, decode, dispatch; reconnect."""
         period = self.values['reconnect_period_s']
         while not self.stop.is_set() and not self.finished:
             if self.fd is None:
