@@ -122,7 +122,6 @@ def _replace(config, values, where):
 
 def _knots(bag, metadata):
     """Return (knots, where from) of the reference the run followed."""
-    from solartrack_bag import decode_message
     from solartrack_bag.play import Playback
     from solartrack_engine import engine as E
     from solartrack_ephemeris import trajectory
@@ -132,20 +131,7 @@ def _knots(bag, metadata):
         for _, name, data in playback.messages():
             if name != topic:
                 continue
-            msg = decode_message(playback.topics[topic].msgtype, bytes(data))
-            names = list(msg['joint_names'])
-            index = [names.index(j) for j in trajectory.JOINT_NAMES]
-            points = msg['points']
-
-            def ns(duration):
-                return duration['sec'] * 1_000_000_000 + duration['nanosec']
-            stamp = msg['header']['stamp']
-            knots = trajectory.knots_from_uniform_points(
-                stamp['sec'] * 1_000_000_000 + stamp['nanosec'],
-                [ns(p['time_from_start']) for p in points],
-                [[p['positions'][i] for i in index] for p in points],
-                [[p['velocities'][i] for i in index] for p in points],
-                [[p['accelerations'][i] for i in index] for p in points])
+            knots = trajectory.knots_from_message(bytes(data))
             return knots, 'the recorded reference trajectory'
     scenario = metadata.get('scenario')
     if not isinstance(scenario, dict):

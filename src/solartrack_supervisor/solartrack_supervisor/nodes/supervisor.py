@@ -22,8 +22,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from solartrack_bag import CdrError, topics, wire
+from solartrack_ephemeris import trajectory
 from solartrack_msgs.msg import ControllerState, SupervisorMode, WindSpeed
 from solartrack_msgs.srv import Goto, SetMode
 from solartrack_node import diagnostics, qos
@@ -117,7 +119,7 @@ class SupervisorNode(Node):
                                              qos.LATCHED)
         self.pub_mode = self.create_publisher(SupervisorMode, sm.MODE_TOPIC, MODE_QOS)
         self.create_subscription(JointTrajectory, v['sun_trajectory_topic'], self.on_sun,
-                                 qos.LATCHED)
+                                 qos.LATCHED, raw=True)
         # Off the loop's critical path: best effort, so that a paused supervisor never holds
         # the plant's publications (solartrack_node.qos.OBSERVER).
         self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_states,
@@ -144,10 +146,10 @@ class SupervisorNode(Node):
                                f'{v["sun_trajectory_topic"]}')
 
     # ------------------------------------------------------------------ inputs
-    def on_sun(self, msg):
+    def on_sun(self, data):
         """Take the sun's trajectory; start in TRACK on it, passing it through unchanged."""
         try:
-            knots = sm.knots_of(msg)
+            knots = trajectory.knots_from_message(data)
             step_s = knots.step_ns / 1e9
             ratio = step_s / self.config.knot_step_s
             if abs(ratio - round(ratio)) > 1e-9:
@@ -160,6 +162,8 @@ class SupervisorNode(Node):
                                  diagnostics.ERROR)
             return
         first = self.sun is None
+        # The message itself too: the steady reference is sliced from its own points.
+        msg = deserialize_message(data, JointTrajectory)
         self.sun, self.sun_msg, self.t0_ns = sun, msg, knots.t0_ns
         if first:
             self.state = sv.initial_state(self.config, self.t_s())

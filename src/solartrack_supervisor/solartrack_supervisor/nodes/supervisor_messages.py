@@ -18,25 +18,6 @@ MODE_TOPIC = topics.SUPERVISOR_MODE
 WIND_TOPIC = topics.WIND_SPEED
 
 
-def knots_of(msg):
-    """Return the Knots of a JointTrajectory (raises ValueError on a malformed one)."""
-    names = list(msg.joint_names)
-    try:
-        index = [names.index(j) for j in reference.JOINT_NAMES]
-    except ValueError:
-        raise ValueError(f'joint_names {names} lack {reference.JOINT_NAMES}') from None
-    try:
-        return reference.knots_from_uniform_points(
-            msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec,
-            [p.time_from_start.sec * 1_000_000_000 + p.time_from_start.nanosec
-             for p in msg.points],
-            [[p.positions[i] for i in index] for p in msg.points],
-            [[p.velocities[i] for i in index] for p in msg.points],
-            [[p.accelerations[i] for i in index] for p in msg.points])
-    except IndexError:
-        raise ValueError('a point lacks positions, velocities or accelerations') from None
-
-
 def _stamp(t_ns):
     sec, nsec = divmod(int(t_ns), 1_000_000_000)
     return sec, nsec
