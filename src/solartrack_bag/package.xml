@@ -15,6 +15,8 @@
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- rosbags: the writer's RIHS01 type hashes, and the player's sqlite3 bags. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <!-- The rclpy node shells. -->
   <exec_depend>rclpy</exec_depend>
@@ -26,7 +28,6 @@
   <exec_depend>solartrack_msgs</exec_depend>
   <exec_depend>solartrack_node</exec_depend>
 
-  <test_depend>python3-rosbags-pip</test_depend>
   <test_depend>python3-mcap-ros2-support-pip</test_depend>
   <test_depend>python3-pytest</test_depend>
 

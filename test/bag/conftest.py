@@ -23,7 +23,8 @@ try:
 except ImportError:  # not installed yet: run from the source tree
     sys.path.insert(0, str(REPO / 'src' / 'solartrack_bag'))
 
-OUR_TYPES = ('ControllerState', 'Energy', 'SunReference', 'TrackingMetrics')
+OUR_TYPES = ('ControllerState', 'Energy', 'SunReference', 'SupervisorMode', 'TrackingMetrics',
+             'WindSpeed')
 T0_NS = 1_632_130_200_000_000_000  # 2021-09-20 09:30 UTC
 
 

@@ -2,6 +2,7 @@
 
 import json
 from pathlib import Path
+import re
 import sys
 
 import pytest
@@ -17,7 +18,8 @@ from solartrack_bag.typehash import installed_rihs01, rihs01
 REPO = Path(__file__).resolve().parents[2]
 SHARE = Path(sys.prefix) / 'share'
 SOURCE = REPO / 'src'
-OUR_TYPES = ('ControllerState', 'Energy', 'SunReference', 'TrackingMetrics')
+OUR_TYPES = ('ControllerState', 'Energy', 'SunReference', 'SupervisorMode', 'TrackingMetrics',
+             'WindSpeed')
 
 
 def _file_text(root, msgtype):
@@ -169,3 +171,23 @@ def test_our_type_hashes_match_rosbags(typestore):
     for name in OUR_TYPES:
         msgtype = f'solartrack_msgs/msg/{name}'
         assert rihs01(registry, msgtype) == typestore.hash_rihs01(msgtype)
+
+
+def test_rosbags_hash_differs_from_rosidl_only_on_char_fields_and_ours_does_not(typestore):
+    """Why typehash.py is ours: rosbags' RIHS01 is rosidl's except for types with char."""
+    from rosbags.typesys import get_types_from_msg
+    registry = MsgRegistry([SHARE])
+    differ = []
+    for msgtype in _installed_types():
+        installed = installed_rihs01(msgtype, [SHARE])
+        assert rihs01(registry, msgtype) == installed, msgtype
+        types = {}
+        for name, definition in registry.closure(msgtype).items():
+            types.update(get_types_from_msg(definition.text, name))
+        store = type(typestore)()
+        store.register(types)
+        if store.hash_rihs01(msgtype) != installed:
+            differ.append(msgtype)
+    with_char = [m for m in differ if any(
+        re.search(r'^\s*char\b', d.text, re.M) for d in registry.closure(m).values())]
+    assert differ and differ == with_char, differ

@@ -74,7 +74,7 @@ SAMPLES = {
         'header': _STAMP,
         'mode': 1,               # STOW
         'mode_name': 'STOW',
-        'previous_mode': 0,      # TRACK
+        'previous_mode': 2,      # MANUAL (not 0: a sample must differ from the defaults)
         'cause': 'wind: 3 s gust 15.2 m/s > stow_gust_m_s 14.0',
         'stow_causes': ['wind', 'operator'],
         'fault_cause': 'none, but not empty',

@@ -113,11 +113,12 @@ def test_msgs_manifest(manifests):
 
 
 def test_bag_test_only_dependencies(manifests):
+    """mcap-ros2-support is the tests' independent reader; rosbags also runs (hashes, sqlite3)."""
     manifest = manifests['solartrack_bag']
     test_depends = {d.name for d in manifest.test_depends}
-    assert {'python3-rosbags-pip', 'python3-mcap-ros2-support-pip'} <= test_depends
-    assert not {'python3-rosbags-pip', 'python3-mcap-ros2-support-pip'} & {
-        d.name for d in manifest.exec_depends}
+    exec_depends = {d.name for d in manifest.exec_depends}
+    assert 'python3-mcap-ros2-support-pip' in test_depends - exec_depends
+    assert 'python3-rosbags-pip' in exec_depends
 
 
 def test_every_dependency_key_resolves(manifests, custom_rosdep_keys, repo_root):

@@ -17,7 +17,10 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 import solartrack_msgs.msg
 
-TYPE_NAMES = ('ControllerState', 'Energy', 'SunReference', 'TrackingMetrics')
+MSG_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(
+    __file__)))), 'src', 'solartrack_msgs', 'msg')
+#: Every message of solartrack_msgs (all six: the list is the directory, so none is left out).
+TYPE_NAMES = tuple(sorted(name[:-4] for name in os.listdir(MSG_DIR) if name.endswith('.msg')))
 # rosbags base type -> rclpy's get_fields_and_field_types() spelling.
 RCLPY_BASE_TYPES = {'float64': 'double', 'float32': 'float', 'bool': 'boolean'}
 
@@ -54,8 +57,8 @@ def rclpy_type(fielddef):
 
 
 def test_messages_import_in_the_venv_with_nothing_else_set(venv_python, tmp_path):
-    code = ('from solartrack_msgs.msg import ControllerState, Energy, SunReference, '
-            'TrackingMetrics; import solartrack_msgs.msg as m; print(m.__file__)')
+    code = (f'from solartrack_msgs.msg import {", ".join(TYPE_NAMES)}; '
+            'import solartrack_msgs.msg as m; print(m.__file__)')
     result = subprocess.run([venv_python, '-c', code], capture_output=True, text=True,
                             env={'PATH': '/usr/bin:/bin'}, cwd=tmp_path, timeout=60)
     assert result.returncode == 0, result.stderr
@@ -94,6 +97,11 @@ def test_cdr_from_rosbags_decodes_in_rclpy(typestore, msg_samples, name):
 
 def _leaves(values):
     return sum(_leaves(v) if isinstance(v, dict) else 1 for v in values.values())
+
+
+def test_every_message_is_checked_and_has_a_sample(msg_samples):
+    assert len(TYPE_NAMES) == 6
+    assert set(TYPE_NAMES) == set(msg_samples.TYPE_NAMES)
 
 
 def test_samples_differ_from_defaults(msg_samples):

@@ -4,6 +4,12 @@ RIHS01 type hashes (REP 2011) of message definitions, without rosidl.
 The hash is the SHA-256 of the JSON form of the type description (the root and every referenced
 type, sorted by name, default values removed), as ``rosidl_generator_type_description`` (jazzy)
 computes it for ``share/<pkg>/msg/<Type>.json``.
+
+Why not rosbags' ``Typestore.hash_rihs01`` (rosbags is a dependency anyway): it gives other
+bytes for ``char`` fields. Of the installed messages with a rosidl hash, rosbags 0.11.9 differs
+on 5 (std_msgs/Char, rmw_dds_common's Gid and the two that hold one, service_msgs'
+ServiceEventInfo); rosidl maps ``char`` to uint8 (rosidl_adapter's MSG -> IDL table), as this
+module does. test/bag/test_msgdef.py holds both facts, so a rosbags that agrees shows up.
 """
 
 import hashlib
