@@ -17,7 +17,8 @@ serialized messages). So the nodes publish and subscribe serialized CDR (rclpy
   other message is walked again, and a malformed one raises :class:`CdrError` naming the
   field, so it is counted and dropped, never decoded into numbers.
 
-Both are tested byte for byte against rclpy's own serialization (test/bag/test_wire.py).
+Both are tested against rclpy's serialization and rosbags' codec, for every message type of the
+graph (test/bag/test_wire.py; the trajectory decoder: test/bag/test_wire_trajectory.py).
 """
 
 import struct
@@ -222,7 +223,8 @@ def _reader(spec, data):
     if kind == 'l':
         subs = spec[1]
         if not all(sub[0] == 's' for sub in subs):
-            raise CdrError('only sequences of strings and numbers are supported by Decoder')
+            raise CdrError('a sequence inside a sequence of messages is read only if it '
+                           'holds strings')
         spans = tuple((sub[1], sub[1] + sub[2]) for sub in subs)
         return lambda d: tuple(bytes(d[a:b]).decode('utf-8', 'replace') for a, b in spans)
     raise CdrError(f'unsupported leaf kind {kind!r}')
