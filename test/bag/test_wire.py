@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 import pytest
-from solartrack_bag import wire
+from solartrack_bag import topics, wire
 
 rclpy_serialization = pytest.importorskip('rclpy.serialization')
 sensor_msgs = pytest.importorskip('sensor_msgs.msg')
@@ -28,7 +28,6 @@ std_msgs = pytest.importorskip('std_msgs.msg')
 rosgraph_msgs = pytest.importorskip('rosgraph_msgs.msg')
 diagnostic_msgs = pytest.importorskip('diagnostic_msgs.msg')
 solartrack_msgs = pytest.importorskip('solartrack_msgs.msg')
-from solartrack_bag import topics  # noqa: E402
 
 STAMP = (1617458400, 123456789)
 

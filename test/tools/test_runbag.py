@@ -231,9 +231,9 @@ def test_config_file_with_overrides_and_per_topic_rates(tmp_path, capsys):
     bag = read_bag(tmp_path / 'b' / 'pid-undisturbed')
     assert len(bag[topics.GROUND_TRUTH].t_ns) == 60000          # every 1 ms sample
     assert len(bag[topics.JOINT_STATES].t_ns) == 121           # 2 Hz and the last sample
-    np.testing.assert_array_equal(bag[topics.JOINT_STATES].t_ns,
-                                  bag[topics.GROUND_TRUTH].t_ns[list(range(0, 60000, 500))
-                                                               + [59999]])
+    np.testing.assert_array_equal(
+        bag[topics.JOINT_STATES].t_ns,
+        bag[topics.GROUND_TRUTH].t_ns[list(range(0, 60000, 500)) + [59999]])
     assert bag[topics.METRICS].samples[-1] == 60000
 
 

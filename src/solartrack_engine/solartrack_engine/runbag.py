@@ -249,7 +249,8 @@ def encode_rows(assembly, rows, t0_ns, dt_ns):
         # The same from the scenario's settle_s on (NaN before: nothing integrated yet).
         topics.METRICS_SETTLED: _metrics(t_ns, m_settled, rows[:, E.L_LOSS + 1]),
         # Simulation only: true angle and rate, and the torque applied over the next sample.
-        topics.GROUND_TRUTH: encode_joint_state(t_ns, position=x[:, 0:2], velocity=x[:, 2:4],
-                                        effort=act[:, sa.OUT_TAU_DRIVE:sa.OUT_TAU_DRIVE + 2]),
+        topics.GROUND_TRUTH: encode_joint_state(
+            t_ns, position=x[:, 0:2], velocity=x[:, 2:4],
+            effort=act[:, sa.OUT_TAU_DRIVE:sa.OUT_TAU_DRIVE + 2]),
     }
     return {topic: (t_ns, payload) for topic, payload in out.items()}

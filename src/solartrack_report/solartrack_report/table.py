@@ -47,10 +47,10 @@ ID_COLUMNS = (('label', 'run'), ('case', 'case'), ('bag', 'bag'))
 #: Columns filled from each topic.
 TOPIC_COLUMNS = {
     topics.METRICS: ('error_rms_az_deg', 'error_rms_el_deg', 'error_max_az_deg',
-                    'error_max_el_deg', 'pointing_rms_deg', 'pointing_max_deg',
-                    'estimation_index', 'dni_loss_wh_m2', 'samples', 'duration_s'),
+                     'error_max_el_deg', 'pointing_rms_deg', 'pointing_max_deg',
+                     'estimation_index', 'dni_loss_wh_m2', 'samples', 'duration_s'),
     topics.ENERGY: ('effort_az_nm2s', 'effort_el_nm2s', 'mechanical_az_j', 'mechanical_el_j',
-                   'electrical_az_wh', 'electrical_el_wh', 'electrical_total_wh'),
+                    'electrical_az_wh', 'electrical_el_wh', 'electrical_total_wh'),
 }
 
 
