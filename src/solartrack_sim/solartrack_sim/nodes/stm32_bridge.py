@@ -235,6 +235,8 @@ class Stm32BridgeNode(Node):
         # The executor sends commands, the serial thread takes their echoes: one lock (a
         # realtime run through QEMU raised 'dictionary changed size during iteration').
         self.pending_lock = threading.Lock()
+        self.safe_reasons = {}                  # why safe commands were sent, and how often
+        self.safe_reason = None
         self.latency = TickStats(int(v['period_us'] * 1000))
         self.counters = dict.fromkeys(
             ('telemetry', 'published', 'repeated', 'commands', 'safe_commands',
@@ -624,13 +626,13 @@ class Stm32BridgeNode(Node):
             values = self.commands.read(data)
         except CdrError as error:
             self.problems.report('malformed_command', f'malformed command: {error}')
-            self.send_safe(None)
+            self.send_safe('malformed command')
             return
         u1, u2, problem = validate_command(values)
         if problem is not None:
             self.problems.report(problem, f'{problem.replace("_", " ")} {list(values)!r}: '
                                  'safe command')
-            self.send_safe(None)
+            self.send_safe(problem.replace('_', ' '))
             return
         for kind in ('wrong_length_command', 'non_finite_command', 'malformed_command',
                      'command_timeout'):
@@ -695,6 +697,11 @@ class Stm32BridgeNode(Node):
     def send_safe(self, reason):
         """Send the safe command: ENABLE cleared, both bridges low (the motors brake)."""
         self.counters['safe_commands'] += 1
+        self.safe_reasons[reason] = self.safe_reasons.get(reason, 0) + 1
+        if reason != self.safe_reason:
+            # Once per change of reason, not per period: the diagnostics count them all.
+            self.get_logger().info(f'safe command: {reason}')
+            self.safe_reason = reason
         self.send_command(p.Command(0, 0, 0))
 
     # ------------------------------------------------------------------ timers, services
@@ -770,6 +777,7 @@ class Stm32BridgeNode(Node):
         values.update({f'frames dropped {reason}': n for reason, n in
                        self.decoder.dropped.items()})
         values.update(self.counters)
+        values.update({f'safe commands: {reason}': n for reason, n in self.safe_reasons.items()})
         lat = self.latency.summary()
         values.update({'command latency p50 s': lat['latency_p50_s'],
                        'command latency p99 s': lat['latency_p99_s'],
