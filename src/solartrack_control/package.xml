@@ -23,6 +23,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>solartrack_core</exec_depend>
   <exec_depend>solartrack_msgs</exec_depend>
   <exec_depend>solartrack_ephemeris</exec_depend>
   <exec_depend>solartrack_bag</exec_depend>

@@ -22,6 +22,7 @@
   <exec_depend>python3-yaml</exec_depend>
 
   <!-- The workspace packages it uses. -->
+  <exec_depend>solartrack_core</exec_depend>
   <exec_depend>solartrack_cli</exec_depend>
   <exec_depend>solartrack_ephemeris</exec_depend>
   <exec_depend>solartrack_sim</exec_depend>

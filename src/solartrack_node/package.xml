@@ -14,6 +14,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
 
+  <exec_depend>solartrack_core</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -15,6 +15,7 @@
   <exec_depend>python3-numpy</exec_depend>
 
   <!-- The workspace packages it uses. -->
+  <exec_depend>solartrack_core</exec_depend>
   <exec_depend>solartrack_cli</exec_depend>
   <exec_depend>solartrack_ephemeris</exec_depend>
   <exec_depend>solartrack_bag</exec_depend>

@@ -161,8 +161,8 @@ def test_a_stuck_encoder_is_detected_and_the_motors_are_stopped(run_up, tmp_path
     # The safe commands are counted by why they were sent: the fault, then the run's end.
     reasons = {k[len('safe commands: '):]: int(v) for k, v in bridge.items()
                if k.startswith('safe commands: ')}
-    assert reasons.get('encoder fault', 0) > 0 and set(reasons) <= {'encoder fault',
-                                                                   'the run is over'}, reasons
+    assert reasons.get('encoder fault', 0) > 0, reasons
+    assert set(reasons) <= {'encoder fault', 'the run is over'}, reasons
     # One COMMAND a period (lockstep): its index is the period. Enabled while the count moved,
     # the safe command (ENABLE cleared, both half-bridges low) from the detection on.
     flags = [int(f[2]) for f in _log(board_log) if f[0] == 'cmd']

@@ -14,10 +14,11 @@ import sys
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 import pytest
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli', 'solartrack_control',
-                   'solartrack_engine', 'solartrack_ephemeris', 'solartrack_node',
-                   'solartrack_report', 'solartrack_sim', 'solartrack_studies',
-                   'solartrack_supervisor', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli',
+                   'solartrack_control', 'solartrack_core', 'solartrack_engine',
+                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_report',
+                   'solartrack_sim', 'solartrack_studies', 'solartrack_supervisor',
+                   'solartrack_tools')
 
 
 def console_scripts(package):

@@ -15,10 +15,11 @@ import sys
 
 import pytest
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli', 'solartrack_control',
-                   'solartrack_engine', 'solartrack_ephemeris', 'solartrack_node',
-                   'solartrack_report', 'solartrack_sim', 'solartrack_studies',
-                   'solartrack_supervisor', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli',
+                   'solartrack_control', 'solartrack_core', 'solartrack_engine',
+                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_report',
+                   'solartrack_sim', 'solartrack_studies', 'solartrack_supervisor',
+                   'solartrack_tools')
 ALL_PACKAGES = PYTHON_PACKAGES + ('solartrack_msgs',)
 IGNORED = shutil.ignore_patterns('__pycache__', '*.egg-info', '*.pyc', 'build', 'install', 'log')
 # Every package's executables, as its setup.py lists them (explicit entry points).

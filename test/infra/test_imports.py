@@ -16,19 +16,21 @@ import pytest
 #: Workspace packages each package may import (docs/design.md, the package map).
 MAY_IMPORT = {
     'solartrack_cli': set(),
+    'solartrack_core': set(),
     'solartrack_msgs': set(),
-    'solartrack_node': {'solartrack_ephemeris'},
+    'solartrack_node': {'solartrack_core'},
     'solartrack_bag': {'solartrack_cli', 'solartrack_node'},
-    'solartrack_ephemeris': {'solartrack_bag', 'solartrack_msgs', 'solartrack_node'},
-    'solartrack_control': {'solartrack_bag', 'solartrack_ephemeris', 'solartrack_msgs',
-                           'solartrack_node'},
-    'solartrack_sim': {'solartrack_bag', 'solartrack_ephemeris', 'solartrack_msgs',
-                       'solartrack_node'},
-    'solartrack_supervisor': {'solartrack_bag', 'solartrack_cli', 'solartrack_ephemeris',
-                              'solartrack_msgs', 'solartrack_node'},
+    'solartrack_ephemeris': {'solartrack_bag', 'solartrack_core', 'solartrack_msgs',
+                             'solartrack_node'},
+    'solartrack_control': {'solartrack_bag', 'solartrack_core', 'solartrack_ephemeris',
+                           'solartrack_msgs', 'solartrack_node'},
+    'solartrack_sim': {'solartrack_bag', 'solartrack_core', 'solartrack_ephemeris',
+                       'solartrack_msgs', 'solartrack_node'},
+    'solartrack_supervisor': {'solartrack_bag', 'solartrack_cli', 'solartrack_core',
+                              'solartrack_ephemeris', 'solartrack_msgs', 'solartrack_node'},
     'solartrack_engine': {'solartrack_bag', 'solartrack_cli', 'solartrack_control',
-                          'solartrack_ephemeris', 'solartrack_msgs', 'solartrack_node',
-                          'solartrack_sim'},
+                          'solartrack_core', 'solartrack_ephemeris', 'solartrack_msgs',
+                          'solartrack_node', 'solartrack_sim'},
     'solartrack_report': {'solartrack_bag', 'solartrack_cli'},
     'solartrack_studies': {'solartrack_cli', 'solartrack_control', 'solartrack_engine',
                            'solartrack_ephemeris', 'solartrack_sim'},
@@ -41,7 +43,7 @@ MAY_IMPORT = {
 ONLY_IN = {'dask': 'solartrack_studies', 'distributed': 'solartrack_studies',
            'pyarrow': 'solartrack_studies'}
 #: Packages whose cores (outside nodes/) import no ROS client library (shared/STYLE.md).
-PURE_CORES = ('solartrack_cli', 'solartrack_control', 'solartrack_engine',
+PURE_CORES = ('solartrack_cli', 'solartrack_control', 'solartrack_core', 'solartrack_engine',
               'solartrack_ephemeris', 'solartrack_report', 'solartrack_sim',
               'solartrack_studies', 'solartrack_supervisor')
 ROS_CLIENT = {'rclpy'}

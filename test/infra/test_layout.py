@@ -15,10 +15,11 @@ from catkin_pkg.package import parse_package
 import pytest
 import yaml
 
-PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli', 'solartrack_control',
-                   'solartrack_engine', 'solartrack_ephemeris', 'solartrack_node',
-                   'solartrack_report', 'solartrack_sim', 'solartrack_studies',
-                   'solartrack_supervisor', 'solartrack_tools')
+PYTHON_PACKAGES = ('solartrack_bag', 'solartrack_bringup', 'solartrack_cli',
+                   'solartrack_control', 'solartrack_core', 'solartrack_engine',
+                   'solartrack_ephemeris', 'solartrack_node', 'solartrack_report',
+                   'solartrack_sim', 'solartrack_studies', 'solartrack_supervisor',
+                   'solartrack_tools')
 ALL_PACKAGES = PYTHON_PACKAGES + ('solartrack_msgs',)
 NODE_DEPENDENCIES = {'rclpy', 'std_msgs', 'sensor_msgs', 'diagnostic_msgs', 'rosgraph_msgs',
                      'solartrack_msgs', 'solartrack_node'}

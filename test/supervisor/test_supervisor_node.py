@@ -12,9 +12,9 @@ pytestmark = pytest.mark.graph
 @pytest.mark.parametrize('override, text', [
     ('supervisor.wind_release_mean_m_s:=16.0', 'wind_release_mean_m_s must be below '
      'wind_stow_gust_m_s (15.0) for hysteresis, got 16.0'),
-    ('supervisor.rate_limit_rad_s:=[0.1]', 'rate_limit_rad_s must be two numbers'),
-    ('supervisor.q_max_rad:=[7.0,1.0]', 'stow_elevation_rad must be a finite number in '
-     '[-0.1, 1.0], got 1.5707963267948966'),
+    ('supervisor.rate_limit_rad_s:=[0.1]', 'rate_limit_rad_s=(0.1,): must have 2 elements'),
+    ('supervisor.q_max_rad:=[7.0,1.0]', 'stow_elevation_rad=1.5707963267948966: must be in '
+     '[-0.1, 1.0]'),
     ('supervisor.tick_s:=0', 'parameter supervisor.tick_s=0: expected a double'),
 ])
 def test_bad_parameters_refuse_the_start(ros_env, override, text):

@@ -43,7 +43,7 @@ from solartrack_control.model import (
     NominalModel,
     U_MAX_DEFAULT_NM,
 )
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 
 # ----------------------------------------------------------------------------------------------
 # Params layout (float64), packed once from the configuration.

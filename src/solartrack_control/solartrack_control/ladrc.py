@@ -29,7 +29,7 @@ from solartrack_control import _checks, gains, layout
 from solartrack_control.adaptive import _check_decoupled_gain
 from solartrack_control.errors import ConfigError, GainError
 from solartrack_control.model import inertia, N_MODEL_PARAMS, NominalModel, U_MAX_DEFAULT_NM
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 
 P_KP = 0
 P_KD = 2

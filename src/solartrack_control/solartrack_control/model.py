@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 from solartrack_control import _checks
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 
 
 @dataclass(frozen=True)

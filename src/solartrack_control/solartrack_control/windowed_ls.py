@@ -34,7 +34,7 @@ of the matrix actually factorised, Sigma^-1 (Gram) Sigma^-1 + I, computed every
 
 import math
 
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 
 # State layout of the least-squares block inside the adaptive controllers' state vector.
 ST_COUNT = 24

@@ -31,8 +31,8 @@ from solartrack_control.adaptive import adaptive_kernel
 from solartrack_control.errors import ControlError
 from solartrack_control.ladrc import ladrc_kernel
 from solartrack_control.pid import pid_kernel
+from solartrack_core import jit
 from solartrack_engine import metrics as mt
-from solartrack_ephemeris import jit
 from solartrack_ephemeris import kernel as ek
 from solartrack_ephemeris import layout as el
 from solartrack_sim import actuator as sa

@@ -23,7 +23,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 from solartrack_ephemeris.geometry import pointing_error_kernel
 from solartrack_sim.tick import energy_accumulate_kernel
 

@@ -10,10 +10,10 @@ SPA table is built): no ROS imports.
 - ``table``: the precomputed reference table, ``kernel``: its jitted evaluators,
   ``layout``: their array layouts and the SunReference.msg numbers.
 - ``paper``: the paper's scenario; ``compare``: Cooper against SPA; ``cli``: ``solartrack sun``.
-- ``jit``: the kernels' compiler (numba, or plain Python in a lean process).
 
-The names below are loaded on first use (PEP 562), so that ``import solartrack_ephemeris.jit``
-defines no kernel: a lean process must be able to choose plain Python before any is made.
+The kernels are compiled by solartrack_core.jit (numba, or plain Python in a lean process).
+The names below are loaded on first use (PEP 562), so that importing one submodule defines no
+other's kernels: a lean process must be able to choose plain Python before any is made.
 """
 
 import importlib

@@ -16,7 +16,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 
 
 class Horizontal(NamedTuple):

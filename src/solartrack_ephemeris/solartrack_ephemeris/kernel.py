@@ -14,7 +14,7 @@ STATUS_NAN. Nothing is extrapolated.
 import math
 
 import numpy as np
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 from solartrack_ephemeris import layout as lo
 
 _TWO_PI = 2.0 * math.pi

@@ -82,7 +82,7 @@ def run(specs, args=None):
 
 def main(argv=None):
     """Run the container: node specs first, then ROS arguments."""
-    from solartrack_ephemeris import jit
+    from solartrack_core import jit
     jit.numba_without_blas()     # the container runs the kernel nodes (solartrack_node.entry)
     argv = sys.argv[1:] if argv is None else argv
     specs = [a for a in argv if ':' in a and not a.startswith('-')

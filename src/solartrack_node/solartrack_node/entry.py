@@ -13,10 +13,10 @@ remembered in :data:`STOPPED`, and ``run`` then stops the node at once and exits
 up`` starts its nodes so).
 
 Lean processes: the nodes in :data:`LEAN_NODES` run no 1 kHz kernel loop, so their kernels are
-plain Python (solartrack_ephemeris.jit.use_python, called before the node's imports) and the
+plain Python (solartrack_core.jit.use_python, called before the node's imports) and the
 process never imports numba or scipy: 70-85 MB instead of 190-230 MB (benchmarks/
 bench_graph.py prints each node's memory). The other nodes start numba without its BLAS check
-(solartrack_ephemeris.jit.numba_without_blas), which would import scipy.linalg.
+(solartrack_core.jit.numba_without_blas), which would import scipy.linalg.
 
 Test hook: ``SOLARTRACK_TEST_IMPORT_DELAY="plant=5"`` makes the named nodes wait that long
 before their imports, so that a test can stop them there on purpose.
@@ -52,7 +52,7 @@ def launch(target):
         signal.signal(s, _remember)
     module, _, function = target.partition(':')
     name = module.rsplit('.', 1)[-1]
-    from solartrack_ephemeris import jit
+    from solartrack_core import jit
     if name in LEAN_NODES:
         jit.use_python()
     else:

@@ -44,7 +44,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 from solartrack_sim import _validate
 from solartrack_sim.errors import InputError
 from solartrack_sim.motor import GEARBOX_TORQUE_LIMIT_NM, TEST_BED_MOTOR

@@ -19,7 +19,7 @@ tick from Python. There is no second implementation of the plant's tick.
 Every kernel returns fault bits (``FAULT_*``) or a plant status and never raises.
 """
 
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 from solartrack_sim import actuator as sa
 from solartrack_sim import chen as sc
 from solartrack_sim import encoder as se

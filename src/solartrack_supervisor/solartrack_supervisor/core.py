@@ -29,6 +29,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 from solartrack_cli.errors import ToolsError
+from solartrack_core.checks import Checks
 from solartrack_supervisor import shaping
 
 TRACK, STOW, MANUAL, HOLD, FAULT = range(5)
@@ -41,25 +42,16 @@ class SupervisorError(ToolsError, ValueError):
     """A supervisor configuration field or input is invalid (the message names it)."""
 
 
+#: The shared field checks (solartrack_core.checks), raising SupervisorError.
+_CHECKS = Checks(SupervisorError)
+
+
 def _number(name, value, low=-math.inf, high=math.inf, low_open=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise SupervisorError(f'{name} must be a number, got {value!r}')
-    value = float(value)
-    if not math.isfinite(value) or value > high or value < low or (low_open and value == low):
-        bound = '(' if low_open else '['
-        raise SupervisorError(f'{name} must be a finite number in {bound}{low}, {high}], '
-                              f'got {value!r}')
-    return value
+    return _CHECKS.in_range(name, value, low, high, low_open)
 
 
 def _pair(name, value, low=-math.inf, high=math.inf, low_open=False):
-    try:
-        items = tuple(value)
-    except TypeError:
-        raise SupervisorError(f'{name} must be two numbers, got {value!r}') from None
-    if len(items) != 2:
-        raise SupervisorError(f'{name} must be two numbers (azimuth, elevation), got {value!r}')
-    return tuple(_number(f'{name}[{i}]', v, low, high, low_open) for i, v in enumerate(items))
+    return _CHECKS.pair(name, value, lambda n, v: _number(n, v, low, high, low_open))
 
 
 @dataclasses.dataclass(frozen=True)

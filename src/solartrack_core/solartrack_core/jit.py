@@ -16,7 +16,7 @@ solartrack_node.entry calls :func:`use_python` for them (``LEAN_NODES`` there).
 
 The two compile the same source, in IEEE double precision, and agree to the bit on the
 graph's paths (test/graph/test_graph_equivalence.py compares the lean metrics node with the
-engine bit for bit; test/ephemeris/test_jit.py compares kernels). Where Python raises and
+engine bit for bit; test/core/test_jit.py compares kernels). Where Python raises and
 numba's numpy error model returns inf or NaN (a division by zero, ``math.sqrt`` of a negative),
 the kernels already check their inputs first.
 """
@@ -71,7 +71,7 @@ def use_python():
 
     """
     if _STATE['made'] and not _STATE['python']:
-        raise RuntimeError('solartrack_ephemeris.jit.use_python() must come before the first '
+        raise RuntimeError('solartrack_core.jit.use_python() must come before the first '
                            f'kernel is defined ({_STATE["made"]} already are, with numba)')
     _STATE['python'] = True
 

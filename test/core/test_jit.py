@@ -1,5 +1,5 @@
 """
-solartrack_ephemeris.jit: kernels as numba's machine code or as plain Python (lean nodes).
+solartrack_core.jit: kernels as numba's machine code or as plain Python (lean nodes).
 
 The lean nodes (solartrack_node.entry.LEAN_NODES) must never import numba or scipy, and their
 plain-Python kernels must give the numba kernels' numbers. The graph tests compare the lean
@@ -19,7 +19,7 @@ from solartrack_node import entry
 
 LEAN_PROBE = """
 import json, sys
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 jit.use_python()
 import importlib
 importlib.import_module(sys.argv[1])
@@ -45,7 +45,7 @@ def test_the_lean_nodes_are_nodes_and_the_loop_nodes_are_not_lean():
 
 
 def test_use_python_after_a_numba_kernel_is_refused():
-    probe = ('from solartrack_ephemeris import jit, geometry\n'
+    probe = ('from solartrack_core import jit\nfrom solartrack_ephemeris import geometry\n'
              'try:\n    jit.use_python()\nexcept RuntimeError as e:\n    print(e)\n')
     result = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
                             timeout=120, check=True)
@@ -55,7 +55,7 @@ def test_use_python_after_a_numba_kernel_is_refused():
 PYTHON_KERNELS = """
 import json, sys
 import numpy as np
-from solartrack_ephemeris import jit
+from solartrack_core import jit
 if sys.argv[1] == 'python':
     jit.use_python()
 from solartrack_ephemeris import geometry, kernel, layout, paper
