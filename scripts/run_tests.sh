@@ -27,7 +27,7 @@ cores=$(nproc 2>/dev/null || echo 1)
 workers=${SOLARTRACK_TEST_WORKERS:-$(( cores + 1 < 4 ? cores + 1 : 4 ))}
 # Tests marked `solo` measure wall-clock timing (a realtime 1 kHz graph): they run alone,
 # after the parallel part, so no other test competes for the two cores.
-"$venv/bin/python" -m pytest -n "$workers" -m 'not solo' --durations=20 "$@"
+"$venv/bin/python" -m pytest -n "$workers" --dist loadgroup -m 'not solo' --durations=20 "$@"
 status=$?
 if [[ $status -eq 5 ]]; then
   # pytest's "no tests were collected": a broken collection, never a pass.

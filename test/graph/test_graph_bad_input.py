@@ -28,7 +28,8 @@ from sensor_msgs.msg import JointState
 from solartrack_msgs.msg import ControllerState
 from std_msgs.msg import Float64MultiArray
 
-pytestmark = pytest.mark.graph
+# Its module fixtures are built once: all its tests on one xdist worker (--dist loadgroup).
+pytestmark = [pytest.mark.graph, pytest.mark.xdist_group('graph_bad_input')]
 
 LOOP = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                   durability=DurabilityPolicy.VOLATILE)

@@ -69,6 +69,7 @@ def _play(spawn, ros_env, tmp_path, bag, *play_args, probe_args=(), timeout=60,
         return json.load(handle), player_out
 
 
+@pytest.mark.solo       # the pace is wall-clock timing: a loaded CI machine stretched it 3.5x
 @pytest.mark.parametrize('rate', [1.0, 4.0])
 def test_every_message_in_order_at_the_recorded_pace_times_the_rate(spawn, ros_env, tmp_path, bag,
                                                                     rate):

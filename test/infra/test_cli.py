@@ -210,25 +210,28 @@ def test_module_source_path_finds_nested_modules_without_importing(fake):
     assert FAKE_PACKAGE not in sys.modules
 
 
-def test_installed_console_script_help_is_fast_and_imports_nothing_heavy(tmp_path):
+def test_installed_console_script_help_imports_nothing_but_the_standard_library(tmp_path):
+    """
+    ``solartrack --help`` stays fast by importing nothing heavy: checked by what it imports.
+
+    (Its time is a benchmark's business: a timed assertion here failed on a loaded machine,
+    0.55 s against 0.5 s.)
+    """
     probe = textwrap.dedent("""
-        import json, sys, time
-        start = time.perf_counter()
+        import json, sys
+        before = set(sys.modules)
         from solartrack_cli import cli
         try:
             cli.main(['--help'])
         except SystemExit:
             pass
-        heavy = ('numpy', 'scipy', 'numba', 'pandas', 'pvlib', 'matplotlib', 'rclpy')
-        print(json.dumps({'loaded': [m for m in heavy if m in sys.modules],
-                          'seconds': time.perf_counter() - start}))
+        new = {m.split('.')[0] for m in set(sys.modules) - before}
+        print(json.dumps(sorted(new - set(sys.stdlib_module_names))))
         """)
     result = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
                             timeout=60, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    report = json.loads(result.stdout.strip().splitlines()[-1])
-    assert report['loaded'] == []
-    assert report['seconds'] < 0.5
+    assert json.loads(result.stdout.strip().splitlines()[-1]) == ['solartrack_cli']
 
 
 def test_console_script_in_the_venv_runs(venv_python):

@@ -33,7 +33,9 @@ EXECUTABLES = {
     'solartrack_supervisor': ['supervisor'],
 }
 
-pytestmark = pytest.mark.slow
+# One worker builds the workspace once (the fixture is module-scoped; under xdist's load
+# distribution two workers each built it: 283 + 216 s in CI). run_tests.sh: --dist loadgroup.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group('colcon')]
 
 
 def clean_env(**extra):

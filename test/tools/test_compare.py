@@ -25,6 +25,9 @@ from solartrack_engine.engine import Scenario
 from solartrack_engine.simulate import run_one
 from solartrack_report import figures, runs
 
+# Its module fixtures are built once: all its tests on one xdist worker (--dist loadgroup).
+pytestmark = pytest.mark.xdist_group('compare')
+
 REPO = Path(__file__).resolve().parents[2]
 VENV_SOLARTRACK = REPO / '.venv' / 'bin' / 'solartrack'
 CONTROLLERS = ('aadrc', 'pid')

@@ -19,6 +19,9 @@ from solartrack_control.api import CONTROLLERS
 from solartrack_engine import engine as E
 from solartrack_engine import replay as R
 
+# Its module fixtures are built once: all its tests on one xdist worker (--dist loadgroup).
+pytestmark = pytest.mark.xdist_group('replay')
+
 SOLARTRACK = os.path.join(os.path.dirname(sys.executable), 'solartrack')
 COMMANDS = '/effort_controller/commands'
 

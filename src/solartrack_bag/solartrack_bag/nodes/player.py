@@ -166,12 +166,14 @@ class PlayerNode(Node):
     # ---------------------------------------------------------------------------- position
 
     def position_ns(self, now=None):
-        """Return the play position (bag time) now. [ns]."""
+        """Return the play position (bag time) now, never past the bag's end. [ns]."""
         with self.lock:
             if self.w0 is None or self.paused:
                 return self.p0_ns
             now = time.monotonic() if now is None else now
-            return self.p0_ns + int((now - self.w0) * self.rate * 1e9)
+            # Between the last message and the player's stop (a loaded machine: 28 ms in CI)
+            # the wall clock runs on; the bag's time does not.
+            return min(self.playback.end_ns, self.p0_ns + int((now - self.w0) * self.rate * 1e9))
 
     def _rebase(self):
         # Caller holds the lock: the position now becomes (w0, p0).
