@@ -68,6 +68,9 @@ def test_counts_to_angle_and_homing():
     assert cfg.angle_rad(1, -380) == pytest.approx(math.pi / 2)
     zero = cfg.zero_offset_for(1, 1234, 0.5)
     assert -(1234 - zero) * 2 * math.pi / 1440 == pytest.approx(0.5, abs=2 * math.pi / 1440)
+    # The homed offset, as the node reads every sample after homing.
+    assert cfg.angle_rad(1, 1234, zero) == pytest.approx(0.5, abs=2 * math.pi / 1440)
+    assert cfg.angle_rad(1, 1234, zero) == -(1234 - zero) * 2 * math.pi / 1440
 
 
 def test_board_encoder_counts_read_back_as_the_plant_encoder():

@@ -82,10 +82,15 @@ class BridgeConfig:
             raise ConfigError(f'duty_limit={self.duty_limit!r} must be in '
                               f'[0, {p.DUTY_FULL}]')
 
-    def angle_rad(self, axis, counts):
-        """Return the joint angle of a count. [rad]."""
-        return (self.sign[axis] * (counts - self.zero_offset_counts[axis]) * TWO_PI
-                / self.counts_per_rev[axis])
+    def angle_rad(self, axis, counts, zero_offset_counts=None):
+        """
+        Return the joint angle of a count. [rad].
+
+        ``zero_offset_counts``: the offset homing found (:meth:`zero_offset_for`), for the
+        configured one. The bridge node reads every sample through here.
+        """
+        zero = self.zero_offset_counts[axis] if zero_offset_counts is None else zero_offset_counts
+        return self.sign[axis] * (counts - zero) * TWO_PI / self.counts_per_rev[axis]
 
     def zero_offset_for(self, axis, counts, q_rad):
         """Return the zero offset that makes ``counts`` read as ``q_rad`` (homing)."""

@@ -26,7 +26,6 @@ are :mod:`solartrack_sim.link.bridge`.
   homing need an operator: ``~/clear_faults`` and ``~/home`` (std_srvs/Trigger).
 """
 
-import math
 import os
 import select
 import threading
@@ -490,8 +489,7 @@ class Stm32BridgeNode(Node):
         cfg = self.cfg
         q = [0.0, 0.0]
         for axis, counts in enumerate((tel.counts0, tel.counts1)):
-            q[axis] = cfg.sign[axis] * (counts - self.zero[axis]) * 2.0 * math.pi \
-                / cfg.counts_per_rev[axis]
+            q[axis] = cfg.angle_rad(axis, counts, self.zero[axis])
         self.check_encoder(tel, board_ns)
         self.qd = self.speed.update(board_ns // 1000, q[0], q[1])
         self.supply_v = (tel.supply_mv / 1000.0 if tel.supply_mv
