@@ -46,6 +46,7 @@ from solartrack_node.timing import TickStats
 from solartrack_sim import tick
 from solartrack_sim.actuator import ActuatorConfig
 from solartrack_sim.link import protocol as p
+from solartrack_sim.link import safety
 from solartrack_sim.link.bridge import BridgeConfig, ClockMap, SpeedEstimator
 from solartrack_sim.loop import validate_command
 from solartrack_sim.nodes.messages import (
@@ -206,14 +207,13 @@ class Stm32BridgeNode(Node):
         self.telemetry = None
         self.last_rx_ns = None                   # monotonic time of the last TELEMETRY
         self.status = 0
-        self.counts_seen = {}
         self.clockmap = ClockMap()
         self.speed = SpeedEstimator(self.cfg.speed_window)
         self.qd = (0.0, 0.0)
         self.supply_v = v['supply_voltage_v']
-        self.zero = list(self.cfg.zero_offset_counts)
-        self.homed = v['homing'] == 'absolute'
-        self.home_lost = False
+        # The bridge's judgements (solartrack_sim.link.safety): homing, the stuck encoder.
+        self.homing = safety.Homing(list(self.cfg.zero_offset_counts), v['homing'] == 'absolute')
+        self.encoder = safety.EncoderCheck(v['encoder_check_rad_s'], v['encoder_check_s'])
         # Publication state.
         self.started = False
         self.t_origin_ns = None
@@ -228,8 +228,6 @@ class Stm32BridgeNode(Node):
         self.last_command_ns = None              # monotonic arrival of the last command
         self.clear_pending = False
         self.recoveries = 0
-        self.encoder_fault = False
-        self.encoder_suspect_since = None
         self.pending = {}                        # seq -> send time (latency)
         # The executor sends commands, the serial thread takes their echoes: one lock (a
         # realtime run through QEMU raised 'dictionary changed size during iteration').
@@ -484,12 +482,12 @@ class Stm32BridgeNode(Node):
         if self.last_board_ns is not None and board_ns <= self.last_board_ns:
             self.counters['repeated'] += 1      # a lockstep board repeats an unanswered one
             return
-        if not self.homed:
+        if not self.homing.homed:
             self.home(tel)
         cfg = self.cfg
         q = [0.0, 0.0]
         for axis, counts in enumerate((tel.counts0, tel.counts1)):
-            q[axis] = cfg.angle_rad(axis, counts, self.zero[axis])
+            q[axis] = cfg.angle_rad(axis, counts, self.homing.zero[axis])
         self.check_encoder(tel, board_ns)
         self.qd = self.speed.update(board_ns // 1000, q[0], q[1])
         self.supply_v = (tel.supply_mv / 1000.0 if tel.supply_mv
@@ -554,13 +552,9 @@ class Stm32BridgeNode(Node):
 
     def home(self, tel):
         """Homing first_frame: this sample's counts read as home_position_rad."""
-        for axis, counts in enumerate((tel.counts0, tel.counts1)):
-            self.zero[axis] = self.cfg.zero_offset_for(axis, counts,
-                                                       self.values['home_position_rad'][axis])
-        self.homed = True
-        self.home_lost = False
+        self.homing.home(self.cfg, (tel.counts0, tel.counts1), self.values['home_position_rad'])
         self.problems.clear('homing_lost')
-        self.get_logger().info(f'homed: zero offsets {self.zero} counts')
+        self.get_logger().info(f'homed: zero offsets {self.homing.zero} counts')
 
     def check_status(self, status):
         """Report the board's latched faults; schedule the recovery from a watchdog trip."""
@@ -574,10 +568,8 @@ class Stm32BridgeNode(Node):
                 self.problems.clear(kind)
         if not status & p.ST_WATCHDOG:
             self.problems.clear('watchdog_recovered')
-        if status & p.ST_RESET and self.values['homing'] == 'first_frame' and self.homed \
-                and self.counters['commands'] > 0 and not self.clear_pending:
-            self.homed = False
-            self.home_lost = True
+        if self.homing.on_status(status, self.values['homing'] == 'first_frame',
+                                 self.counters['commands'], self.clear_pending):
             self.problems.report('homing_lost', 'the board was reset: homing lost, call '
                                  '~/home with the mount at home_position_rad', diagnostics.ERROR)
         if status & p.ST_CMD_REJECTED:
@@ -587,28 +579,9 @@ class Stm32BridgeNode(Node):
 
     def check_encoder(self, tel, board_ns):
         """Check the encoders: the back-EMF says a joint moves, its count stands still."""
-        a = self.cfg.actuator
-        limit = self.values['encoder_check_rad_s']
-        if limit <= 0.0:
-            return
-        moving = False
-        for axis, (duty, current, counts) in enumerate((
-                (tel.duty0, tel.current_ma0, tel.counts0),
-                (tel.duty1, tel.current_ma1, tel.counts1))):
-            emf = duty / p.DUTY_FULL * self.supply_v - a.resistance_ohm * current / 1000.0
-            implied = abs(emf / (a.torque_constant_nm_a * a.gear_ratio))
-            if implied > limit and self.counts_seen.get(axis, (None,))[0] == counts:
-                moving = True
-            if self.counts_seen.get(axis, (None,))[0] != counts:
-                self.counts_seen[axis] = (counts, board_ns)
-        if not moving:
-            self.encoder_suspect_since = None
-            return
-        if self.encoder_suspect_since is None:
-            self.encoder_suspect_since = board_ns
-        elif (board_ns - self.encoder_suspect_since) / 1e9 >= self.values['encoder_check_s'] \
-                and not self.encoder_fault:
-            self.encoder_fault = True
+        if self.encoder.update(self.cfg.actuator, self.supply_v, (tel.duty0, tel.duty1),
+                               (tel.current_ma0 / 1000.0, tel.current_ma1 / 1000.0),
+                               (tel.counts0, tel.counts1), board_ns):
             self.problems.report('encoder_fault', 'the back-EMF says a joint moves but its '
                                  'count stands still: safe command until ~/clear_faults',
                                  diagnostics.ERROR)
@@ -638,7 +611,7 @@ class Stm32BridgeNode(Node):
         self.maybe_recover(now)
         reason = self.unsafe_reason(now)
         if reason is not None:
-            self.counters['stale_overrides'] += reason == 'stale'
+            self.counters['stale_overrides'] += reason in ('stale', 'stale sample')
             self.send_safe(reason)
             return
         flags = p.ENABLE
@@ -656,25 +629,20 @@ class Stm32BridgeNode(Node):
         self.send_command(p.Command(flags, d0, d1))
 
     def unsafe_reason(self, now):
-        """Return why the board must get the safe command now, or None."""
-        if self.encoder_fault:
-            return 'encoder fault'
-        if self.home_lost or not self.homed:
-            return 'not homed'
-        stale_ns = self.values['stale_after_s'] * 1e9
-        if self.last_rx_ns is None or (not self.lockstep and now - self.last_rx_ns > stale_ns):
+        """Return why the board must get the safe command now (safety.unsafe_reason), or None."""
+        reason = safety.unsafe_reason(
+            self.encoder.faulted, self.homing, self.status, self.clear_pending, self.lockstep,
+            self.values['stale_after_s'],
+            None if self.last_rx_ns is None else now - self.last_rx_ns,
+            None if self.last_t_ns is None else time.time_ns() - self.last_t_ns)
+        if reason == 'stale':
             self.problems.report('stale_state', 'no board state for more than '
                                  f'{self.values["stale_after_s"]} s: safe command')
-            return 'stale'
-        if not self.lockstep and self.last_t_ns is not None and \
-                time.time_ns() - self.last_t_ns > stale_ns:
+        elif reason == 'stale sample':
             # Frames arrive but late (a delayed link): the sample itself is too old.
             self.problems.report('stale_state', "the board's latest sample is older than "
                                  f'{self.values["stale_after_s"]} s: safe command')
-            return 'stale'
-        if self.status & p.ST_FAULTS and not self.clear_pending:
-            return 'board fault latched'
-        return None
+        return reason
 
     def send_command(self, command):
         with self.lock:
@@ -721,12 +689,10 @@ class Stm32BridgeNode(Node):
 
     def maybe_recover(self, now):
         """Clear a watchdog trip with the next command once the board's frames flow again."""
-        status = self.status
-        fresh = self.last_rx_ns is not None and now - self.last_rx_ns < 50_000_000
-        if (status & p.ST_WATCHDOG and not status & (p.ST_OVERCURRENT | p.ST_DRIVER_FAULT)
-                and fresh and self.link_since_ns is not None
-                and now - self.link_since_ns >= self.values['recover_after_s'] * 1e9
-                and not self.clear_pending and not self.encoder_fault):
+        if safety.recover_watchdog(
+                self.status, None if self.last_rx_ns is None else now - self.last_rx_ns,
+                None if self.link_since_ns is None else now - self.link_since_ns,
+                self.values['recover_after_s'], self.clear_pending, self.encoder.faulted):
             self.clear_pending = True
             self.recoveries += 1
             self.problems.report('watchdog_recovered', "the board's watchdog tripped and its "
@@ -734,7 +700,7 @@ class Stm32BridgeNode(Node):
 
     def on_clear_faults(self, request, response):
         """Operator: clear the board's latched faults and the bridge's encoder fault."""
-        self.encoder_fault = False
+        self.encoder.clear()
         self.problems.clear('encoder_fault')
         self.clear_pending = True
         response.success = True
@@ -751,7 +717,7 @@ class Stm32BridgeNode(Node):
         self.home(tel)
         self.clear_pending = True
         response.success = True
-        response.message = f'homed: zero offsets {self.zero} counts'
+        response.message = f'homed: zero offsets {self.homing.zero} counts'
         return response
 
     # ------------------------------------------------------------------ diagnostics, end
@@ -792,10 +758,10 @@ class Stm32BridgeNode(Node):
         level = diagnostics.ERROR if tel.status & p.ST_FAULTS else diagnostics.OK
         return level, ', '.join(names) or 'disabled', {
             'status': tel.status, 'board time s': self.clockmap.board_us / 1e6,
-            'counts': f'{tel.counts0} {tel.counts1}', 'zero offsets': f'{self.zero}',
+            'counts': f'{tel.counts0} {tel.counts1}', 'zero offsets': f'{self.homing.zero}',
             'current mA': f'{tel.current_ma0} {tel.current_ma1}', 'supply mV': tel.supply_mv,
             'duty': f'{tel.duty0} {tel.duty1}', 'board rx_bad': tel.rx_bad,
-            'homed': self.homed, 'encoder fault': self.encoder_fault}
+            'homed': self.homing.homed, 'encoder fault': self.encoder.faulted}
 
     def shutdown(self):
         """Leave the motors off, stop the thread, close the port."""

@@ -14,7 +14,6 @@ transition) and ``/diagnostics``; serves ``~/set_mode``, ``~/goto`` and ``~/rese
 is :func:`solartrack_supervisor.core.step`; each request :func:`~.supervisor.request`.
 """
 
-import collections
 import math
 import time
 
@@ -32,7 +31,7 @@ from solartrack_node import diagnostics, qos
 from solartrack_node.params import build_dataclass, dataclass_params, declare, Param
 from solartrack_node.spin import run
 from solartrack_supervisor import core as sv
-from solartrack_supervisor import shaping
+from solartrack_supervisor import shaping, timing
 from solartrack_supervisor.nodes import supervisor_messages as sm
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
@@ -98,14 +97,11 @@ class SupervisorNode(Node):
         self.next_tick_s = None
         self.steady_sent = True
         self.steady_end_s = math.inf
-        self.wind = (math.nan, None)              # (speed, stamp ns) in force
-        self.wind_queue = collections.deque()     # samples not yet due, by stamp
+        self.wind = timing.WindQueue()            # samples by stamp, and the one in force
         self.js_wall_ns = None
         # When this node last ran a callback, and its longest pause between two (steady
         # clock): staleness is not judged right after a pause of its own (see inputs()).
-        self.alive_ns = None
-        self.longest_pause_s = 0.0
-        self.judge_after_ns = 0
+        self.pause = timing.PauseWatch(self.config.joint_states_timeout_s)
         self.q_meas = (math.nan, math.nan)
         self.controller_code = 0
         self.device_status = {}                   # status name -> (level, message)
@@ -177,29 +173,20 @@ class SupervisorNode(Node):
         """
         Note that this node runs a callback now; return whether it had paused before it.
 
-        A node whose own callbacks stopped for a while (a loaded machine, a long callback)
-        finds every input old when it resumes, though the plant kept publishing: the
-        /joint_states taken after the pause say so. After a pause longer than half the
-        timeout, staleness is not judged until a /joint_states was taken again, or for one
-        more timeout; a plant that is really silent is judged then (measured in CI: 35 ms
-        after a 2.5 s pause the supervisor, working off its queue on a loaded machine, had
-        taken none yet).
+        After a pause of its own callbacks, staleness of /joint_states is not judged until a
+        sample was taken again (solartrack_supervisor.timing.PauseWatch says why and how long).
         """
-        now = time.monotonic_ns()
-        pause = 0 if self.alive_ns is None else now - self.alive_ns
-        self.alive_ns = now
-        if pause > self.config.joint_states_timeout_s * 5e8:
-            self.longest_pause_s = max(self.longest_pause_s, pause / 1e9)
-            self.judge_after_ns = now + int(self.config.joint_states_timeout_s * 1e9)
-            self.problems.report('own_pause', f'this node ran no callback for {pause / 1e9:.3f} '
+        holding, paused_s = self.pause.alive(time.monotonic_ns())
+        if paused_s is not None:
+            self.problems.report('own_pause', f'this node ran no callback for {paused_s:.3f} '
                                  's: /joint_states staleness judged once one is taken')
-        return now < self.judge_after_ns
+        return holding
 
     def on_joint_states(self, data):
         """Keep the measured pose and when it came (plant or bridge health)."""
         self.alive()
         self.js_wall_ns = time.monotonic_ns()
-        self.judge_after_ns = 0                  # a sample taken: staleness can be judged
+        self.pause.sample_taken()                # staleness can be judged again
         try:
             sec, nsec, position = self.js_decoder.decode(data)
             self.q_meas = (position[0], position[1])
@@ -239,11 +226,9 @@ class SupervisorNode(Node):
     def on_wind(self, msg):
         """Queue a wind sample; a tick uses the newest one stamped at or before it."""
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if self.wind_queue and stamp < self.wind_queue[-1][1]:
+        if not self.wind.push(msg.speed_m_s, stamp):
             self.problems.report('wind_out_of_order', 'wind sample older than the last: '
                                  'dropped')
-            return
-        self.wind_queue.append((msg.speed_m_s, stamp))
 
     def t_s(self):
         """
@@ -263,9 +248,7 @@ class SupervisorNode(Node):
         jumped makes the catch-up ticks see each its own sample, not the newest.
         """
         t_ns = self.t0_ns + round(t_s * 1e9)
-        while tick and self.wind_queue and self.wind_queue[0][1] <= t_ns:
-            self.wind = self.wind_queue.popleft()
-        speed, stamp = self.wind
+        speed, stamp = self.wind.take_due(t_ns) if tick else self.wind.current
         wind_age = math.nan if stamp is None else t_s - (stamp - self.t0_ns) / 1e9
         js_age = (math.nan if self.js_wall_ns is None or self.alive()
                   else (time.monotonic_ns() - self.js_wall_ns) / 1e9)
@@ -281,13 +264,11 @@ class SupervisorNode(Node):
             return
         t = self.t_s()
         dt = self.config.tick_s
-        if self.next_tick_s is None:
-            self.next_tick_s = shaping.lattice_ceil(t, dt)
-        while self.next_tick_s <= t + 1e-9:
-            self.state, out = sv.step(self.config, self.state,
-                                      self.inputs(self.next_tick_s, tick=True), dt)
+        due, self.next_tick_s = timing.ticks_due(self.next_tick_s, t, dt)
+        for t_tick in due:
+            self.state, out = sv.step(self.config, self.state, self.inputs(t_tick, tick=True),
+                                      dt)
             self.after(out)
-            self.next_tick_s += dt
         self.send_steady(t)
 
     def on_watch(self):
@@ -341,18 +322,13 @@ class SupervisorNode(Node):
         it takes them).
         """
         plan = self.state.plan
-        renew = (plan.tail.kind == 'sun' and self.steady_sent
-                 and t_s > self.steady_end_s - self.values['sun_horizon_s'] / 2.0)
-        if (self.steady_sent and not renew) or t_s < plan.settled_s + 0.5:
+        if not timing.steady_due(self.steady_sent, plan.tail.kind, t_s, self.steady_end_s,
+                                   self.values['sun_horizon_s'], plan.settled_s):
             return
         if plan.tail.kind == 'sun':
-            step = self.sun.step_s
-            last = len(self.sun_msg.points) - 1
-            first = max(0, min(last - 1, int(math.floor((t_s - 1.0) / step))))
-            end = max(first + 1, min(last, int(math.ceil(
-                (t_s + self.values['sun_horizon_s']) / step))))
+            first, end, self.steady_end_s = timing.sun_slice(
+                t_s, self.sun.step_s, len(self.sun_msg.points) - 1, self.values['sun_horizon_s'])
             self.pub_ref.publish(sm.slice_trajectory(self.sun_msg, first, end))
-            self.steady_end_s = math.inf if end == last else end * step
         else:
             t_from = shaping.lattice_floor(t_s - 1.0, self.config.knot_step_s)
             self.pub_ref.publish(sm.hold_trajectory(self.t0_ns, t_from, plan.tail.coeffs))
@@ -434,7 +410,7 @@ class SupervisorNode(Node):
         values.update({'mode': sv.MODE_NAMES[s.mode], 'transitions': s.transitions,
                        'wind gust m/s': s.gust_m_s, 'wind mean m/s': s.mean_m_s,
                        'wind stowed': s.wind_stowed, 'fault': s.fault_cause or 'none',
-                       'longest pause of its own callbacks s': self.longest_pause_s})
+                       'longest pause of its own callbacks s': self.pause.longest_pause_s})
         for i, line in enumerate(self.log_lines):
             values[f'transition {i}'] = line
         return level, message, values
