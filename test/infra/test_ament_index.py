@@ -85,3 +85,22 @@ def test_packages_are_installed_in_development_mode(repo_root, package):
         pytest.skip(f'{package} has no __init__.py yet')
     module = importlib.import_module(package)
     assert os.path.dirname(os.path.abspath(module.__file__)) == source
+
+
+@pytest.mark.parametrize('exe, package, args, output', [
+    ('solartrack', 'solartrack_cli', ['--version'], 'solartrack '),
+    ('metrics', 'solartrack_engine', ['--ros-args', '-p', 'join:=maybe'],
+     'metrics: error: parameter join='),
+    ('supervisor', 'solartrack_supervisor', ['--ros-args', '-p', 'tick_s:=0'],
+     'supervisor: error: parameter tick_s=0'),
+])
+def test_the_old_ros2_run_names_say_they_are_deprecated_and_run_the_new_executable(
+        ros2run_resolve, ros_env, tmp_path, exe, package, args, output):
+    """``ros2 run solartrack_tools <exe>`` keeps working for one release (issue 19)."""
+    old = ros2run_resolve('solartrack_tools', exe, sys.prefix)
+    assert old == os.path.join(sys.prefix, 'lib', 'solartrack_tools', exe)
+    result = subprocess.run([old, *args], capture_output=True, text=True, env=ros_env,
+                            cwd=tmp_path, timeout=120)
+    assert result.stderr.startswith(f"solartrack_tools {exe} is deprecated: use 'ros2 run "
+                                    f"{package} {exe}'"), result.stderr
+    assert output in result.stdout + result.stderr, (result.stdout, result.stderr)

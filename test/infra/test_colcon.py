@@ -128,6 +128,20 @@ def test_umbrella_runs_from_the_install_tree(workspace):
     assert module.startswith(str(workspace / 'install' / 'solartrack_cli'))
 
 
+def test_the_old_umbrella_name_runs_the_new_one_from_the_install_tree(workspace):
+    """Colcon's own layout (a prefix per package): the deprecated name finds the new one."""
+    for exe in ('metrics', 'supervisor', 'solartrack'):
+        path = workspace / 'install' / 'solartrack_tools' / 'lib' / 'solartrack_tools' / exe
+        assert os.access(path, os.X_OK), path
+    script = ('source install/setup.bash && '
+              'install/solartrack_tools/lib/solartrack_tools/solartrack --version')
+    result = subprocess.run(['bash', '-c', script], cwd=workspace, env=clean_env(),
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith('solartrack ')
+    assert 'solartrack_tools solartrack is deprecated' in result.stderr
+
+
 def test_every_executable_is_installed_and_the_launch_files_are_shared(workspace):
     install = workspace / 'install'
     for package in PYTHON_PACKAGES:

@@ -323,7 +323,7 @@ class SupervisorNode(Node):
         """
         plan = self.state.plan
         if not timing.steady_due(self.steady_sent, plan.tail.kind, t_s, self.steady_end_s,
-                                   self.values['sun_horizon_s'], plan.settled_s):
+                                 self.values['sun_horizon_s'], plan.settled_s):
             return
         if plan.tail.kind == 'sun':
             first, end, self.steady_end_s = timing.sun_slice(
