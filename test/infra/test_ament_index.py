@@ -91,8 +91,8 @@ def test_packages_are_installed_in_development_mode(repo_root, package):
     ('solartrack', 'solartrack_cli', ['--version'], 'solartrack '),
     ('metrics', 'solartrack_engine', ['--ros-args', '-p', 'join:=maybe'],
      'metrics: error: parameter join='),
-    ('supervisor', 'solartrack_supervisor', ['--ros-args', '-p', 'tick_s:=0'],
-     'supervisor: error: parameter tick_s=0'),
+    ('supervisor', 'solartrack_supervisor', ['--ros-args', '-p', 'supervisor.tick_s:=0.0'],
+     'supervisor: error: tick_s=0.0: must be in'),
 ])
 def test_the_old_ros2_run_names_say_they_are_deprecated_and_run_the_new_executable(
         ros2run_resolve, ros_env, tmp_path, exe, package, args, output):
