@@ -87,12 +87,8 @@ def test_a_package_imports_only_what_its_row_allows(repo_root, package):
             found.setdefault(top, path)
         if top in ONLY_IN and ONLY_IN[top] != package:
             found.setdefault(top, path)
-    extra = {top: path for top, path in found.items()
-             if top not in MAY_IMPORT[package] and top not in ('solartrack_msgs',)
-             or (top in ONLY_IN and ONLY_IN[top] != package)}
-    if package != 'solartrack_msgs' and 'solartrack_msgs' in found:
-        if 'solartrack_msgs' not in MAY_IMPORT[package]:
-            extra['solartrack_msgs'] = found['solartrack_msgs']
+    # A library of ONLY_IN is never in a row, so its use outside its package is extra too.
+    extra = {top: path for top, path in found.items() if top not in MAY_IMPORT[package]}
     assert extra == {}, f'{package} imports outside its row of the package map: {extra}'
 
 
